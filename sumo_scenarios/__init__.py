@@ -1,0 +1,1 @@
+"""SUMO scenarios, the libsumo recorder and the co-simulation client."""

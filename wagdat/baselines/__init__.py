@@ -1,0 +1,1 @@
+"""Baseline predictors behind the same Predictor interface."""

@@ -1,0 +1,59 @@
+"""The ``wagdat`` command line: one program, sub-commands registered by the packages that own them.
+
+Each package keeps its commands next to its code in a ``commands`` module with a
+``register(app, groups)`` function; this module only builds the groups and wires them, so that adding a
+command never means editing a central list of options.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import sys
+
+import typer
+
+from wagdat.errors import UserError
+
+COMMAND_MODULES = (
+    "sumo_scenarios.commands",  # scenarios build, data sumo, cosim, demo
+    "wagdat.data.commands",  # data eth-ucy, data maps, data plot
+    "wagdat.commands",  # train, evaluate
+    "service.commands",  # serve
+)
+
+GROUPS = {
+    "scenarios": "SUMO networks: build them from their plain-XML sources.",
+    "data": "Datasets: record SUMO traffic, convert ETH/UCY, build context maps.",
+}
+
+
+def build_app() -> typer.Typer:
+    app = typer.Typer(
+        name="wagdat",
+        help="Social-WaGDAT trajectory prediction: data, training, evaluation, service and co-simulation.",
+        no_args_is_help=True,
+        pretty_exceptions_enable=False,
+        add_completion=False,
+    )
+    groups: dict[str, typer.Typer] = {}
+    for name, help_text in GROUPS.items():
+        groups[name] = typer.Typer(help=help_text, no_args_is_help=True)
+        app.add_typer(groups[name], name=name)
+    for module_name in COMMAND_MODULES:
+        importlib.import_module(module_name).register(app, groups)
+    return app
+
+
+def main(argv: list[str] | None = None) -> None:
+    logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
+    app = build_app()
+    try:
+        app(args=argv, standalone_mode=True)
+    except UserError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

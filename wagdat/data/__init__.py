@@ -1,0 +1,1 @@
+"""Datasets: tracks, scenes, splits, context maps, ETH/UCY, the torch Dataset and collate."""

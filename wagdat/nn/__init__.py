@@ -1,0 +1,1 @@
+"""Neural network modules of Social-WaGDAT."""
