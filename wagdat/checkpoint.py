@@ -3,7 +3,7 @@
 Layout of the file (a plain dict of tensors, numbers, strings, lists and dicts, so ``weights_only`` loads it):
 
 - ``format_version``: int, ``CHECKPOINT_FORMAT_VERSION``;
-- ``predictor``: the registry name of the class that rebuilds it (``wagdat``, ``mm-mlp``, ...);
+- ``predictor``: the ``wagdat.registry`` name of the class that rebuilds it (``wagdat``, ``mm-mlp``, ...);
 - ``config``: the predictor's configuration as a JSON-like dict (its frozen dataclass, serialised);
 - ``state_dict``: the parameters;
 - ``extra``: anything else the class needs (context maps, normalisation constants), tensors or plain values;
@@ -14,10 +14,10 @@ The version reported to clients is a content hash (sha256, first 12 hex digits) 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import io
 import os
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -26,23 +26,9 @@ import torch
 from wagdat.errors import UserError
 from wagdat.io import atomic_write_bytes
 from wagdat.predictor import Predictor
+from wagdat.registry import model_class
 
 CHECKPOINT_FORMAT_VERSION = 1
-
-# name -> function(config, state_dict, extra, version) -> Predictor
-_LOADERS: dict[str, Callable[[dict[str, Any], dict[str, Any], dict[str, Any], str], Predictor]] = {}
-
-
-def register_loader(
-    name: str,
-) -> Callable[[Callable[..., Predictor]], Callable[..., Predictor]]:
-    """Decorator: ``@register_loader("mm-mlp")`` on a function that rebuilds a predictor from a checkpoint."""
-
-    def deco(fn: Callable[..., Predictor]) -> Callable[..., Predictor]:
-        _LOADERS[name] = fn
-        return fn
-
-    return deco
 
 
 def save_checkpoint(
@@ -97,25 +83,26 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
 
 
 def load_predictor(path: str | os.PathLike) -> Predictor:
-    """Rebuild the predictor stored at ``path``."""
+    """Rebuild the trained predictor stored at ``path`` (in eval mode, its ``info.version`` the content hash)."""
     payload, version = read_checkpoint(path)
-    _import_builtin_loaders()
-    name = payload["predictor"]
-    if name not in _LOADERS:
-        raise UserError(f"{path}: unknown predictor {name!r} (known: {', '.join(sorted(_LOADERS))})")
+    cls = model_class_or_error(path, payload["predictor"])
     try:
-        return _LOADERS[name](payload["config"], payload["state_dict"], payload.get("extra", {}), version)
+        model = cls.from_config(payload["config"], payload.get("extra", {}))
+        model.load_state_dict(payload["state_dict"])
     except (KeyError, TypeError, ValueError, RuntimeError) as exc:
-        raise UserError(f"{path}: checkpoint does not match predictor {name!r} ({exc})") from None
+        raise UserError(f"{path}: checkpoint does not match model {payload['predictor']!r} ({exc})") from None
+    model.eval()
+    model.info = dataclasses.replace(model.info, version=version)
+    return model
 
 
-def _import_builtin_loaders() -> None:
-    # Importing the modules registers their loaders; kept lazy so that reading a checkpoint's header is cheap.
-    import importlib
+def model_class_or_error(path: str | os.PathLike, name: str) -> type:
+    try:
+        return model_class(name)
+    except UserError as exc:
+        raise UserError(f"{path}: {exc}") from None
 
-    for module in ("wagdat.model", "wagdat.baselines"):
-        try:
-            importlib.import_module(module)
-        except ModuleNotFoundError as exc:
-            if exc.name != module:
-                raise
+
+def save_model(path: str | os.PathLike, name: str, model: Any, meta: dict[str, Any] | None = None) -> str:
+    """Save a registered ``TrainableModel`` (see ``wagdat.registry``); returns the content hash."""
+    return save_checkpoint(path, name, model.config_dict(), model.state_dict(), model.extra_state(), meta)
