@@ -14,6 +14,10 @@ REPO_ROOT = Path(__file__).resolve().parents[1]
 ETH_UCY_ROOT = Path(os.environ.get("WAGDAT_ETH_UCY", REPO_ROOT.parent / "shared" / "data" / "eth_ucy"))
 
 
+# Small tensors run faster on one thread, and tests must not oversubscribe the 2 CI cores.
+torch.set_num_threads(1)
+
+
 @pytest.fixture(autouse=True)
 def _fixed_seeds() -> None:
     random.seed(0)

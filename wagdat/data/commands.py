@@ -1,9 +1,69 @@
-"""CLI commands of `wagdat.data` (registered by ``wagdat.cli``)."""
+"""CLI commands of `wagdat.data` (registered by ``wagdat.cli``): ``data eth-ucy``, ``data build``."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import typer
+
+from wagdat.errors import UserError
+
+
+def eth_ucy(
+    root: Path = typer.Option(..., "--root", help="The ETH/UCY folder (read only)."),
+    out: Path = typer.Option(..., "--out", help="Output folder: OUT/<fold>/{train,val,test}.npz, maps/, meta.json."),
+    fold: str = typer.Option("all", "--fold", help="all, eth, hotel, univ, zara1 or zara2."),
+) -> None:
+    """Convert ETH/UCY into leave-one-scene-out datasets (8 observed + 12 predicted steps, stride 1)."""
+    from wagdat.data.eth_ucy import FOLDS, build_eth_ucy
+
+    if fold != "all" and fold not in FOLDS:
+        raise UserError(f"--fold: unknown fold {fold!r} (expected all or one of: {', '.join(FOLDS)})")
+    folds = FOLDS if fold == "all" else (fold,)
+    metas = build_eth_ucy(root, out, folds)
+    for name, meta in metas.items():
+        c = meta["counts"]["test"]
+        typer.echo(
+            f"{name}: test windows {c['windows']}, pedestrians {c['pedestrians']}, "
+            f"pedestrian-windows {c['agent_windows']} ({c['full_agents']} fully observed for 20 frames), "
+            f"Social-GAN windows {c['sgan_windows']}; train windows {meta['counts']['train']['windows']}, "
+            f"val windows {meta['counts']['val']['windows']}"
+        )
+
+
+def build(
+    tracks: list[Path] = typer.Option(..., "--tracks", help="Tracks files (.npz) or folders of them; repeatable."),
+    out: Path = typer.Option(..., "--out", help="Dataset folder."),
+    split: str = typer.Option("blocks", "--split", help="blocks (60 s time blocks 7/1/2) or seeds."),
+    kind: str = typer.Option("vehicles", "--kind", help="Window spec: vehicles or pedestrians."),
+) -> None:
+    """Build a dataset folder (splits, scenes, context maps) from recorded tracks."""
+    from wagdat.data.build import build_dataset
+    from wagdat.data.scenes import WindowSpec
+    from wagdat.data.splits import SplitSpec
+    from wagdat.data.tracks import load_tracks
+
+    if kind not in ("vehicles", "pedestrians"):
+        raise UserError(f"--kind: unknown window spec {kind!r} (expected vehicles or pedestrians)")
+    if split not in ("blocks", "seeds"):
+        raise UserError(f"--split: unknown split mode {split!r} (expected blocks or seeds)")
+    files: list[Path] = []
+    for p in tracks:
+        if p.is_dir():
+            files.extend(sorted(p.glob("*.npz")))
+        elif p.is_file():
+            files.append(p)
+        else:
+            raise UserError(f"--tracks: {p} not found")
+    if not files:
+        raise UserError("--tracks: no .npz tracks files found")
+    spec = WindowSpec.vehicles() if kind == "vehicles" else WindowSpec.pedestrians()
+    meta = build_dataset([load_tracks(f) for f in files], out, spec, SplitSpec(mode=split))
+    for name, s in meta["splits"].items():
+        typer.echo(f"{name}: {s['scenes']} scenes, {s['agents']} agents, {s['excluded_agents']} excluded")
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
-    """Placeholder until this package's commands land."""
+    """Add ``data eth-ucy`` and ``data build`` to the ``data`` group."""
+    groups["data"].command("eth-ucy")(eth_ucy)
+    groups["data"].command("build")(build)

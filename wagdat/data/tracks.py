@@ -113,7 +113,7 @@ def load_tracks(path: str | os.PathLike) -> Tracks:
                 )
             fields = {name: z[name] for name in Tracks.ROW_FIELDS + Tracks.AGENT_FIELDS}
             lane_names = z["lane_names"]
-    except (OSError, KeyError, json.JSONDecodeError) as exc:
+    except (OSError, KeyError, ValueError, json.JSONDecodeError) as exc:  # ValueError: not an .npz (pickle guard)
         raise UserError(f"{path}: not a wagdat tracks file ({exc})") from exc
     return Tracks(
         **fields,

@@ -1,0 +1,92 @@
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from tests.wagdat.data.conftest import random_tracks
+from wagdat.data.build import build_dataset
+from wagdat.data.context import ContextMap, PatchSpec
+from wagdat.data.dataset import Collator, SceneDataset, load_dataset_dir
+from wagdat.data.scenes import WindowSpec
+from wagdat.data.splits import SplitSpec, block_ranges, rows_in_ranges
+
+
+def _recordings():
+    return [
+        random_tracks(num_agents=60, num_frames=1200, source="roundabout", seed=1),
+        random_tracks(num_agents=60, num_frames=1200, source="roundabout", seed=2),
+        random_tracks(num_agents=40, num_frames=1200, source="highway_ramp", seed=1),
+    ]
+
+
+def test_build_writes_a_consistent_folder(tmp_path) -> None:
+    spec = WindowSpec.vehicles()
+    recs = _recordings()
+    (tmp_path / "tracks").mkdir()  # the recorder's own files stay
+    summary = build_dataset(recs, tmp_path, spec, progress=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "maps",
+        "meta.json",
+        "test.npz",
+        "tracks",
+        "train.npz",
+        "val.npz",
+    ]
+    assert sorted(p.name for p in (tmp_path / "maps").iterdir()) == ["highway_ramp.npz", "roundabout.npz"]
+    meta = json.loads((tmp_path / "meta.json").read_text())
+    assert meta == summary and meta["format_version"] == 1 and meta["window_spec"] == spec.to_dict()
+    splits, maps, _ = load_dataset_dir(tmp_path)
+    for name, scenes in splits.items():
+        s = meta["splits"][name]
+        assert s["scenes"] == len(scenes) > 0 and s["agents"] == scenes.num_agents
+        assert s["agents_per_scene_max"] == int(scenes.agents_per_scene.max())
+        assert sum(v["scenes"] for v in s["per_source"].values()) == len(scenes)
+    # The roundabout map holds the training rows of both roundabout recordings, and nothing else.
+    masks = [rows_in_ranges(t.frame, block_ranges(t, spec, SplitSpec())["train"]) for t in recs[:2]]
+    x = np.concatenate([t.x[m] for t, m in zip(recs[:2], masks, strict=True)])
+    y = np.concatenate([t.y[m] for t, m in zip(recs[:2], masks, strict=True)])
+    v = np.concatenate([(t.speed * np.cos(t.heading))[m] for t, m in zip(recs[:2], masks, strict=True)])
+    w = np.concatenate([(t.speed * np.sin(t.heading))[m] for t, m in zip(recs[:2], masks, strict=True)])
+    expected = ContextMap.build(x, y, v, w, name="roundabout")
+    assert torch.equal(maps["roundabout"].density, expected.density)
+    assert torch.allclose(maps["roundabout"].velocity, expected.velocity)
+    batch = Collator(maps, PatchSpec())([SceneDataset(splits["train"])[i] for i in range(8)])
+    assert batch.context_valid.all()
+
+
+def test_failed_build_leaves_no_dataset_files(tmp_path, monkeypatch) -> None:
+    def boom(self, path):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(ContextMap, "save", boom)
+    with pytest.raises(OSError, match="disk full"):
+        build_dataset(_recordings(), tmp_path / "ds", WindowSpec.vehicles(), progress=False)
+    assert [p for p in (tmp_path / "ds").rglob("*") if p.is_file()] == []
+
+
+def test_seed_split_builds(tmp_path) -> None:
+    recs = [random_tracks(num_agents=30, num_frames=300, source="intersection", seed=s) for s in range(5)]
+    meta = build_dataset(recs, tmp_path, WindowSpec.vehicles(), split=SplitSpec(mode="seeds"), progress=False)
+    splits, _, _ = load_dataset_dir(tmp_path)
+    assert set(splits["test"].seed.tolist()) == {0} and set(splits["val"].seed.tolist()) == {1}
+    assert set(splits["train"].seed.tolist()) == {2, 3, 4} and meta["split_spec"]["mode"] == "seeds"
+
+
+def test_cli_build_from_tracks_files(tmp_path, capsys) -> None:
+    from wagdat.cli import main
+    from wagdat.data.tracks import save_tracks
+
+    for t in _recordings()[:2]:
+        save_tracks(t, tmp_path / "tracks" / f"{t.source}_seed{t.meta['seed']}.npz")
+    with pytest.raises(SystemExit) as exc:
+        main(["data", "build", "--tracks", str(tmp_path / "tracks"), "--out", str(tmp_path / "ds")])
+    assert exc.value.code == 0
+    assert "train:" in capsys.readouterr().out and (tmp_path / "ds" / "meta.json").is_file()
+    (tmp_path / "bad.npz").write_bytes(b"junk")
+    with pytest.raises(SystemExit) as exc:
+        main(["data", "build", "--tracks", str(tmp_path / "bad.npz"), "--out", str(tmp_path / "ds2")])
+    assert exc.value.code == 2 and "bad.npz" in capsys.readouterr().err
+    assert not (tmp_path / "ds2").exists()
