@@ -1,9 +1,136 @@
-"""CLI commands of `sumo_scenarios` (registered by ``wagdat.cli``)."""
+"""CLI commands of `sumo_scenarios` (registered by ``wagdat.cli``).
+
+``scenarios build``: rebuild (or ``--check``) the networks with netconvert; ``data sumo``: record scenarios x seeds
+in parallel processes and build the dataset; ``data plot``: one PNG per network of a dataset folder.
+"""
 
 from __future__ import annotations
 
+import concurrent.futures
+import logging
+import multiprocessing
+from pathlib import Path
+
 import typer
+
+from wagdat.errors import UserError
+
+logger = logging.getLogger(__name__)
+
+
+def scenarios_build(
+    name: str = typer.Option("all", "--name", help="Network to build: roundabout, intersection, highway_ramp or all."),
+    check: bool = typer.Option(
+        False, "--check", help="Build into a temporary folder and compare with the checked-in net; exit 1 on a diff."
+    ),
+) -> None:
+    """Regenerate the scenario networks (.net.xml) from their plain-XML sources with netconvert."""
+    from sumo_scenarios.build import build_network, check_network
+    from sumo_scenarios.scenarios import resolve_names
+
+    names = resolve_names(name)
+    if check:
+        stale = [n for n in names if not check_network(n)]
+        for n in names:
+            typer.echo(f"{n}: {'DIFFERS from a fresh build' if n in stale else 'up to date'}")
+        if stale:
+            raise typer.Exit(1)
+        return
+    for n in names:
+        typer.echo(f"{n}: wrote {build_network(n)}")
+
+
+def _record_job(scenario: str, minutes: float, seed: int, dt: float, warmup_s: float, position: int, out: str):
+    """One recording in a worker process: record, save the tracks atomically, return (path, meta)."""
+    from sumo_scenarios.recorder import record
+    from wagdat.data.tracks import save_tracks
+
+    tracks = record(scenario, minutes, seed, dt=dt, warmup_s=warmup_s, progress=True, progress_position=position)
+    save_tracks(tracks, out)
+    return out, tracks.meta, tracks.num_agents, tracks.num_rows
+
+
+def data_sumo(
+    scenario: str = typer.Option("all", "--scenario", help="roundabout, intersection, highway_ramp or all."),
+    minutes: float = typer.Option(10.0, "--minutes", help="Recorded simulated minutes per seed (after the warm-up)."),
+    seed: int = typer.Option(1, "--seed", help="First seed."),
+    seeds: int = typer.Option(1, "--seeds", help="Number of seeds: seed, seed+1, ..."),
+    jobs: int = typer.Option(1, "--jobs", help="Parallel processes (libsumo runs one simulation per process)."),
+    dt: float = typer.Option(0.5, "--dt", help="Seconds between recorded frames (a multiple of SUMO's 0.1 s step)."),
+    warmup: float = typer.Option(90.0, "--warmup", help="Simulated seconds before recording starts."),
+    out: Path = typer.Option(..., "--out", help="Output folder: OUT/tracks/*.npz, then the dataset files."),
+) -> None:
+    """Record SUMO traffic (scenarios x seeds) with libsumo and build the dataset from it."""
+    from sumo_scenarios.recorder import steps_per_frame
+    from sumo_scenarios.scenarios import resolve_names
+
+    names = resolve_names(scenario)
+    if not minutes > 0:
+        raise UserError(f"--minutes must be positive, got {minutes:g}")
+    if seeds < 1 or seed < 0:
+        raise UserError(f"--seed must be >= 0 and --seeds >= 1, got {seed} and {seeds}")
+    if jobs < 1:
+        raise UserError(f"--jobs must be >= 1, got {jobs}")
+    if warmup < 0:
+        raise UserError(f"--warmup must be >= 0, got {warmup:g}")
+    steps_per_frame(dt, 0.1)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out: {out} exists and is not a folder")
+
+    runs = [(n, s) for n in names for s in range(seed, seed + seeds)]
+    tracks_dir = out / "tracks"
+    tracks_dir.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    results = {}
+    try:
+        # spawn: a fresh interpreter per worker, so no libsumo state is inherited; one simulation per process
+        ctx = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(runs)), mp_context=ctx) as pool:
+            futures = {
+                pool.submit(_record_job, n, minutes, s, dt, warmup, i % jobs, str(tracks_dir / f"{n}_seed{s}.npz")): (
+                    n,
+                    s,
+                )
+                for i, (n, s) in enumerate(runs)
+            }
+            for fut in concurrent.futures.as_completed(futures):
+                path, meta, agents, rows = fut.result()
+                written.append(Path(path))
+                results[futures[fut]] = (Path(path), meta, agents, rows)
+    except BaseException:
+        for p in written:
+            p.unlink(missing_ok=True)
+        raise
+    for n, s in runs:
+        path, meta, agents, rows = results[(n, s)]
+        typer.echo(
+            f"{n} seed {s}: {agents} vehicles, {rows} rows, teleports {meta['teleports']}, "
+            f"collisions {meta['collisions']}, vehicles in network per minute {meta['vehicles_per_minute']} -> {path}"
+        )
+
+    from wagdat.data.build import build_dataset
+    from wagdat.data.scenes import WindowSpec
+    from wagdat.data.tracks import load_tracks
+
+    summary = build_dataset([load_tracks(results[r][0]) for r in runs], out, WindowSpec.vehicles())
+    for split, s in summary.get("splits", {}).items():
+        typer.echo(f"{split}: {s.get('scenes')} scenes, {s.get('agents')} agents")
+
+
+def data_plot(
+    dataset: Path = typer.Option(..., "--dataset", help="A folder written by `wagdat data sumo` (tracks/, maps/)."),
+    out: Path = typer.Option(..., "--out", help="Folder for the PNGs (<network>.png)."),
+    max_tracks: int = typer.Option(150, "--max-tracks", help="Trajectories drawn per network (a fixed sample)."),
+) -> None:
+    """Plot each network's lanes, a sample of recorded trajectories by vehicle class, and its density map."""
+    from sumo_scenarios.plots import plot_dataset
+
+    for path in plot_dataset(dataset, out, max_tracks=max_tracks):
+        typer.echo(f"wrote {path}")
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
-    """Placeholder until this package's commands land."""
+    """Add ``scenarios build``, ``data sumo`` and ``data plot``."""
+    groups["scenarios"].command("build")(scenarios_build)
+    groups["data"].command("sumo")(data_sumo)
+    groups["data"].command("plot")(data_plot)
