@@ -1,0 +1,223 @@
+"""Dynamic batching: concurrent compatible requests share one forward pass on the inference thread.
+
+One asyncio task owns a FIFO of jobs. It takes the oldest job and, when batching is on and the job has no seed,
+merges every waiting job for the same (model, K, horizon) into it, up to ``max_batch_scenes`` scenes; while other
+prediction requests are still arriving (received by the server but not yet queued) it waits up to the batching
+window for them, so a lone request is never delayed. The merged scenes run as one ``SceneBatch`` on the single
+inference thread (the event loop never blocks), and the samples are split back per request.
+
+Seeded requests always run alone: a seed fixes the samples of a request only for the batch shape it was drawn
+with, so running alone is what makes "the same request with the same seed gives the same samples" hold whatever
+else arrives at the same time. A merged pass that fails is retried request by request, so one bad request cannot
+fail its neighbours.
+
+The queue is bounded: past ``max_queue`` waiting jobs ``submit`` raises ``QueueFull`` (the route answers 503
+with ``Retry-After``).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import collections
+import contextlib
+import logging
+import time
+from collections.abc import Callable
+from concurrent.futures import Executor
+from dataclasses import dataclass
+from typing import Any
+
+from service.registry import ServedModel
+from service.schemas import SceneInput
+from service.telemetry import ServiceMetrics
+
+logger = logging.getLogger(__name__)
+
+_POLL_S = 0.0005  # how often the batcher looks for new jobs while its window is open
+
+
+class QueueFull(Exception):
+    """Too many requests are waiting for the model."""
+
+
+class BatcherClosed(Exception):
+    """The service is shutting down and takes no new prediction."""
+
+
+SceneResults = list[dict[str, Any]]
+
+
+@dataclass
+class _Job:
+    model: ServedModel
+    scenes: list[SceneInput]
+    num_samples: int
+    horizon_steps: int
+    seed: int | None
+    future: asyncio.Future[SceneResults]
+
+    @property
+    def key(self) -> tuple[str, int, int]:
+        return (self.model.name, self.num_samples, self.horizon_steps)
+
+
+class DynamicBatcher:
+    """The queue in front of the inference thread.
+
+    Args:
+        executor: runs the forward passes (one worker thread).
+        metrics: where queue depth, batch sizes and inference time go.
+        enabled: merge compatible jobs (``False``: every request is its own forward pass).
+        window_s: how long to wait for more jobs while requests are still arriving, seconds.
+        max_batch_scenes: scenes in one merged pass.
+        max_queue: waiting jobs before ``QueueFull``.
+        arrivals: the number of prediction requests received and not yet answered (to know whether more are
+            coming); ``None``: always wait the full window.
+    """
+
+    def __init__(
+        self,
+        executor: Executor,
+        metrics: ServiceMetrics,
+        *,
+        enabled: bool = True,
+        window_s: float = 0.002,
+        max_batch_scenes: int = 512,
+        max_queue: int = 64,
+        arrivals: Callable[[], int] | None = None,
+    ) -> None:
+        if window_s < 0 or max_batch_scenes < 1 or max_queue < 1:
+            raise ValueError("window_s >= 0, max_batch_scenes >= 1 and max_queue >= 1 are required")
+        self._executor = executor
+        self._metrics = metrics
+        self._enabled = enabled
+        self._window_s = window_s
+        self._max_batch_scenes = max_batch_scenes
+        self._max_queue = max_queue
+        self._arrivals = arrivals
+        self._pending: collections.deque[_Job] = collections.deque()
+        self._running = 0
+        self._wakeup = asyncio.Event()
+        self._idle = asyncio.Event()
+        self._idle.set()
+        self._closed = False
+        self._task: asyncio.Task[None] | None = None
+
+    @property
+    def depth(self) -> int:
+        """Jobs waiting (not yet running)."""
+        return len(self._pending)
+
+    def start(self) -> None:
+        if self._task is None:
+            self._task = asyncio.get_running_loop().create_task(self._loop(), name="wagdat-batcher")
+
+    async def submit(
+        self, model: ServedModel, scenes: list[SceneInput], num_samples: int, horizon_steps: int, seed: int | None
+    ) -> SceneResults:
+        """Queue a prediction and wait for its result (one dict per scene, in order)."""
+        if self._closed or self._task is None:
+            raise BatcherClosed("the service is shutting down")
+        if len(self._pending) >= self._max_queue:
+            raise QueueFull(f"{len(self._pending)} requests are waiting for the model")
+        future: asyncio.Future[SceneResults] = asyncio.get_running_loop().create_future()
+        self._pending.append(_Job(model, scenes, num_samples, horizon_steps, seed, future))
+        self._idle.clear()
+        self._metrics.queue_depth.set(len(self._pending))
+        self._wakeup.set()
+        return await future
+
+    async def close(self) -> None:
+        """Finish every queued job, then stop the batching task."""
+        self._closed = True
+        await self._idle.wait()
+        if self._task is not None:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+            self._task = None
+
+    def _more_coming(self, grouped: int) -> bool:
+        if self._arrivals is None:
+            return True
+        return self._arrivals() > grouped + len(self._pending)
+
+    def _take_compatible(self, group: list[_Job], scenes: int) -> int:
+        key = group[0].key
+        kept: collections.deque[_Job] = collections.deque()
+        while self._pending:
+            job = self._pending.popleft()
+            if job.seed is None and job.key == key and scenes + len(job.scenes) <= self._max_batch_scenes:
+                group.append(job)
+                scenes += len(job.scenes)
+            else:
+                kept.append(job)
+        self._pending = kept
+        return scenes
+
+    async def _collect(self) -> list[_Job]:
+        first = self._pending.popleft()
+        group = [first]
+        if not self._enabled or first.seed is not None:
+            return group
+        scenes = self._take_compatible(group, len(first.scenes))
+        deadline = time.monotonic() + self._window_s
+        while scenes < self._max_batch_scenes and time.monotonic() < deadline and self._more_coming(len(group)):
+            await asyncio.sleep(_POLL_S)
+            scenes = self._take_compatible(group, scenes)
+        return group
+
+    async def _loop(self) -> None:
+        loop = asyncio.get_running_loop()
+        while True:
+            while not self._pending:
+                self._idle.set()
+                self._wakeup.clear()
+                await self._wakeup.wait()
+            group = await self._collect()
+            self._metrics.queue_depth.set(len(self._pending))
+            self._running = len(group)
+            try:
+                outcomes = await loop.run_in_executor(self._executor, self._run_group, group)
+            except Exception as exc:  # the executor itself failed (shut down): fail the jobs, keep the loop
+                outcomes = [exc] * len(group)
+            finally:
+                self._running = 0
+            for job, outcome in zip(group, outcomes, strict=True):
+                if job.future.done():
+                    continue
+                if isinstance(outcome, BaseException):
+                    job.future.set_exception(outcome)
+                else:
+                    job.future.set_result(outcome)
+
+    def _run_group(self, group: list[_Job]) -> list[SceneResults | BaseException]:
+        """On the inference thread: one forward pass for the group; request by request if it fails."""
+        first = group[0]
+        scenes = [scene for job in group for scene in job.scenes]
+        start = time.perf_counter()
+        try:
+            merged = first.model.predict_scenes(scenes, first.num_samples, first.horizon_steps, first.seed)
+        except Exception as exc:
+            if len(group) == 1:
+                return [exc]
+            logger.warning("merged forward pass of %d requests failed (%s): retrying one by one", len(group), exc)
+            out: list[SceneResults | BaseException] = []
+            for job in group:
+                out.extend(self._run_group([job]))
+            return out
+        self._observe(first.model.name, len(group), scenes, time.perf_counter() - start)
+        results: list[SceneResults | BaseException] = []
+        offset = 0
+        for job in group:
+            results.append(merged[offset : offset + len(job.scenes)])
+            offset += len(job.scenes)
+        return results
+
+    def _observe(self, model: str, requests: int, scenes: list[SceneInput], seconds: float) -> None:
+        agents = sum(len(scene.agents) for scene in scenes)
+        self._metrics.inference.labels(model=model).observe(seconds)
+        self._metrics.batch_requests.observe(requests)
+        self._metrics.batch_scenes.observe(len(scenes))
+        self._metrics.batch_agents.observe(agents)
+        self._metrics.agents_predicted.labels(model=model).inc(agents)

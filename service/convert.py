@@ -1,0 +1,193 @@
+"""JSON <-> ``SceneBatch`` and back: the only module of the service that builds or reads tensors.
+
+How a request's agent becomes a row of the batch (``PredictorInfo`` gives ``dt`` and T_h = ``history_steps``):
+
+- The most recent T_h points are kept, right-aligned so the last point is t0 (index T_h - 1); a shorter history
+  leaves the earliest steps masked (``history_mask`` False, zeros).
+- Speed is the backward difference ``|p_t - p_{t-1}| / dt``; one extra older point is read when the request has
+  it, so every kept step has a backward difference except an agent's very first point, which takes the speed of
+  the step after it (the forward difference).
+- Heading is the request's third value, wrapped to [-pi, pi]; with ``[x, y]`` points it is the direction of the
+  backward difference, held from the last step that moved at least ``MIN_DISPLACEMENT`` (a standing agent keeps
+  the heading it arrived with), back-filled before the first such step, and 0 when the agent never moves.
+
+Samples come back ``[B, N, K, T_f, 3]`` and leave as nested lists in the request's frame, rounded to
+``OUTPUT_DECIMALS`` decimals (10 micrometres; float32 inference is not more precise than that at 100 m).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from service.schemas import SceneInput
+from wagdat.data.batch import SceneBatch
+from wagdat.layout import HEADING, SPEED, STATE_DIM, XY, AgentKind
+from wagdat.predictor import PredictorInfo
+
+# Below this displacement in one step (metres) the direction of motion is noise: the heading is held instead.
+MIN_DISPLACEMENT = 0.01
+OUTPUT_DECIMALS = 5
+
+
+@dataclass(frozen=True)
+class ConvertedScenes:
+    """A batch built from request scenes.
+
+    Attributes:
+        batch: the padded ``SceneBatch`` (no future).
+        num_agents: [B] real agents per scene, in request order (rows ``0..num_agents[b]-1`` of scene ``b``).
+        context_used: [B] whether scene ``b`` got context patches.
+    """
+
+    batch: SceneBatch
+    num_agents: list[int]
+    context_used: list[bool]
+
+
+def scenes_to_batch(
+    scenes: Sequence[SceneInput],
+    info: PredictorInfo,
+    context_maps: Mapping[str, Any] | None = None,
+    patch_spec: Any = None,
+) -> ConvertedScenes:
+    """Build the padded batch of ``scenes`` for a predictor described by ``info``.
+
+    Args:
+        scenes: validated request scenes (at least one, each with at least one agent of at least 2 points).
+        info: the predictor's dt and history length.
+        context_maps: network name -> ``ContextMap`` held by the predictor, or ``None``.
+        patch_spec: the predictor's ``PatchSpec`` (needed to attach context).
+
+    Returns:
+        The batch (history ``[B, N, T_h, 4]``, masks ``[B, N, T_h]`` and ``[B, N]``) and per-scene facts.
+    """
+    t_h = info.history_steps
+    window = t_h + 1  # one older point for the backward difference of the first kept step
+    agents = [agent for scene in scenes for agent in scene.agents]
+    num_agents = [len(scene.agents) for scene in scenes]
+    a_total = len(agents)
+
+    points = np.zeros((a_total, window, 3), dtype=np.float64)  # [A, T_h+1, (x, y, heading)]
+    valid = np.zeros((a_total, window), dtype=bool)  # [A, T_h+1]
+    has_heading = np.zeros(a_total, dtype=bool)  # [A]
+    for a, agent in enumerate(agents):
+        recent = np.asarray(agent.history[-window:], dtype=np.float64)  # [k, 2 or 3]
+        k, arity = recent.shape
+        points[a, window - k :, :arity] = recent
+        valid[a, window - k :] = True
+        has_heading[a] = arity == 3
+
+    xy = points[..., XY]  # [A, T_h+1, 2]
+    step = xy[:, 1:] - xy[:, :-1]  # [A, T_h, 2]: displacement into step j+1
+    step_valid = valid[:, 1:] & valid[:, :-1]  # [A, T_h]
+    step_len = np.linalg.norm(step, axis=-1)  # [A, T_h]
+
+    # Speed at every window step; the first valid point of each agent copies the next step's speed.
+    speed = np.zeros((a_total, window))  # [A, T_h+1]
+    speed[:, 1:] = np.where(step_valid, step_len / info.dt, 0.0)
+    first = window - valid.sum(axis=1)  # [A] index of the first valid point (at most window - 2)
+    rows = np.arange(a_total)
+    speed[rows, first] = speed[rows, first + 1]
+
+    # Heading from motion: direction of the backward difference where the agent moved, held / back-filled.
+    moved = np.zeros((a_total, window), dtype=bool)  # [A, T_h+1]
+    moved[:, 1:] = step_valid & (step_len >= MIN_DISPLACEMENT)
+    motion_heading = np.zeros((a_total, window))  # [A, T_h+1]
+    motion_heading[:, 1:] = np.arctan2(step[..., 1], step[..., 0])
+    steps = np.arange(window)
+    last_moved = np.maximum.accumulate(np.where(moved, steps, -1), axis=1)  # [A, T_h+1]
+    first_moved = np.where(moved.any(axis=1), moved.argmax(axis=1), -1)  # [A]
+    source = np.where(last_moved >= 0, last_moved, first_moved[:, None])  # [A, T_h+1]
+    inferred = np.where(source >= 0, np.take_along_axis(motion_heading, np.maximum(source, 0), axis=1), 0.0)
+    given = np.arctan2(np.sin(points[..., 2]), np.cos(points[..., 2]))  # wrapped to [-pi, pi]
+    heading = np.where(has_heading[:, None], given, inferred)  # [A, T_h+1]
+
+    state = np.zeros((a_total, t_h, STATE_DIM), dtype=np.float32)  # [A, T_h, 4]; drop the extra older point
+    state[..., XY] = xy[:, 1:]
+    state[..., HEADING] = heading[:, 1:]
+    state[..., SPEED] = speed[:, 1:]
+    state_mask = valid[:, 1:]  # [A, T_h]
+    state[~state_mask] = 0.0
+
+    b, n = len(scenes), max(num_agents)
+    scene_of = np.repeat(np.arange(b), num_agents)  # [A]
+    slot_of = np.concatenate([np.arange(c) for c in num_agents])  # [A]
+    history = np.zeros((b, n, t_h, STATE_DIM), dtype=np.float32)  # [B, N, T_h, 4]
+    history[scene_of, slot_of] = state
+    history_mask = np.zeros((b, n, t_h), dtype=bool)  # [B, N, T_h]
+    history_mask[scene_of, slot_of] = state_mask
+    agent_mask = np.zeros((b, n), dtype=bool)  # [B, N]
+    agent_mask[scene_of, slot_of] = True
+    length = np.full((b, n), np.nan, dtype=np.float32)  # [B, N] metres, NaN unknown
+    width = np.full((b, n), np.nan, dtype=np.float32)
+    kind = np.zeros((b, n), dtype=np.int8)  # [B, N] AgentKind codes (padding: vehicle, masked anyway)
+    for a, agent in enumerate(agents):
+        s, i = scene_of[a], slot_of[a]
+        if agent.length is not None:
+            length[s, i] = agent.length
+        if agent.width is not None:
+            width[s, i] = agent.width
+        kind[s, i] = AgentKind.from_name(agent.kind)
+
+    batch = SceneBatch(
+        history=torch.from_numpy(history),
+        history_mask=torch.from_numpy(history_mask),
+        agent_mask=torch.from_numpy(agent_mask),
+        length=torch.from_numpy(length),
+        width=torch.from_numpy(width),
+        kind=torch.from_numpy(kind),
+    )
+    maps = dict(context_maps or {})
+    can_attach = bool(maps) and patch_spec is not None
+    networks = [scene.network if can_attach and scene.network in maps else None for scene in scenes]
+    context_used = [net is not None for net in networks]
+    if any(context_used):
+        from wagdat.data.dataset import attach_context  # the data package; imported only when a map is used
+
+        batch = attach_context(batch, maps, networks, patch_spec)
+    return ConvertedScenes(batch=batch, num_agents=num_agents, context_used=context_used)
+
+
+def samples_to_scenes(
+    samples: Tensor, scenes: Sequence[SceneInput], converted: ConvertedScenes
+) -> list[dict[str, Any]] | None:
+    """Nest ``samples`` [B, N, K, T_f, 3] per scene and agent, in request order.
+
+    Returns:
+        One ``ScenePrediction``-shaped dict per scene, or ``None`` when a real agent's samples are not finite.
+    """
+    b = len(scenes)
+    if samples.dim() != 5 or samples.shape[0] != b or samples.shape[-1] != 3:
+        raise ValueError(f"predictor returned samples of shape {tuple(samples.shape)}, expected [{b}, N, K, T_f, 3]")
+    agent_mask = converted.batch.agent_mask
+    real = samples[agent_mask]  # [A, K, T_f, 3]
+    if not bool(torch.isfinite(real).all()):
+        return None
+    nested = real.double().round(decimals=OUTPUT_DECIMALS).tolist()  # [A][K][T_f][3]
+    out: list[dict[str, Any]] = []
+    offset = 0
+    for scene, count, used in zip(scenes, converted.num_agents, converted.context_used, strict=True):
+        agents = [{"agent_id": agent.agent_id, "samples": nested[offset + i]} for i, agent in enumerate(scene.agents)]
+        offset += count
+        out.append({"scene_id": scene.scene_id, "context_used": used, "agents": agents})
+    return out
+
+
+def warmup_scene() -> SceneInput:
+    """Two agents of three points: the smallest input that runs every code path of a predictor."""
+    return SceneInput.model_validate(
+        {
+            "scene_id": "warmup",
+            "agents": [
+                {"agent_id": "a", "kind": "vehicle", "history": [[0.0, 0.0], [1.0, 0.0], [2.0, 0.1]]},
+                {"agent_id": "b", "kind": "vehicle", "history": [[5.0, 5.0, -math.pi / 2], [5.0, 4.0, -math.pi / 2]]},
+            ],
+        }
+    )

@@ -1,0 +1,125 @@
+"""The app factory and its lifespan.
+
+``create_app()`` reads ``Settings`` from the environment; the lifespan loads the models (never at import), warms
+each up on the inference thread, starts the batcher and only then turns ``/readyz`` to 200. On shutdown readiness
+turns 503 first, queued predictions finish, then the inference thread stops.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import AsyncIterator
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import asynccontextmanager
+from typing import Any
+
+import torch
+from fastapi import FastAPI
+
+from service.batching import DynamicBatcher
+from service.errors import install_handlers
+from service.middleware import ServiceMiddleware
+from service.registry import ModelRegistry, load_registry
+from service.routes import health, metrics, models, predict
+from service.schemas import ErrorResponse
+from service.settings import Settings
+from service.state import ServiceState
+from wagdat import __version__
+from wagdat.errors import UserError
+
+logger = logging.getLogger(__name__)
+
+API_DESCRIPTION = """\
+Social-WaGDAT trajectory prediction as a service.
+
+Every error answers with one body: `{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}`, where `loc` is the
+path to the offending field. When `WAGDAT_API_TOKEN` is set, every endpoint but `/healthz` and `/readyz` needs
+`Authorization: Bearer <token>`.
+"""
+
+
+class ServiceStartupError(RuntimeError):
+    """Start-up failed (a missing or corrupt checkpoint...); the message is one line for the operator."""
+
+
+def _init_inference_thread(threads: int) -> None:
+    if threads > 0:
+        torch.set_num_threads(threads)
+
+
+@asynccontextmanager
+async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    state: ServiceState = app.state.service
+    s = state.settings
+    loop = asyncio.get_running_loop()
+    executor = ThreadPoolExecutor(
+        max_workers=1,
+        thread_name_prefix="wagdat-inference",
+        initializer=_init_inference_thread,
+        initargs=(s.torch_threads,),
+    )
+    state.executor = executor
+    try:
+        if state.registry is None:
+            registry = await loop.run_in_executor(
+                executor, load_registry, s.resolved_model_dir, s.model_dir is not None, s.default_model
+            )
+            state.registry = registry
+        await loop.run_in_executor(executor, state.registry.warm_up)
+    except (UserError, Exception) as exc:
+        executor.shutdown(wait=False, cancel_futures=True)
+        message = str(exc) if isinstance(exc, UserError) else f"warm-up failed: {type(exc).__name__}: {exc}"
+        state.startup_error = message
+        logger.error("start-up failed: %s", message)
+        raise ServiceStartupError(message) from None
+    batcher = DynamicBatcher(
+        executor,
+        state.metrics,
+        enabled=s.batching,
+        window_s=s.batch_window_ms / 1000.0,
+        max_batch_scenes=s.max_batch_scenes,
+        max_queue=s.max_queue,
+        arrivals=lambda: state.predict_in_flight,
+    )
+    batcher.start()
+    state.batcher = batcher
+    state.ready = True
+    logger.info("ready: serving %s (default %s)", ", ".join(state.registry.models), state.registry.default_model)
+    try:
+        yield
+    finally:
+        state.shutting_down = True
+        state.ready = False
+        await batcher.close()
+        state.batcher = None
+        executor.shutdown(wait=True)
+        logger.info("stopped")
+
+
+def create_app(settings: Settings | None = None, registry: ModelRegistry | None = None) -> FastAPI:
+    """Build the service.
+
+    Args:
+        settings: defaults to ``Settings()`` (the ``WAGDAT_*`` environment).
+        registry: models to serve instead of loading the model directory (tests, embedding).
+    """
+    settings = settings if settings is not None else Settings()
+    state = ServiceState(settings=settings, registry=registry)
+    common: dict[int | str, dict[str, Any]] = {
+        400: {"model": ErrorResponse, "description": "malformed request headers (Content-Length)"},
+        401: {"model": ErrorResponse, "description": "bearer token missing or wrong (when WAGDAT_API_TOKEN is set)"},
+    }
+    app = FastAPI(
+        title="wagdat prediction service",
+        version=__version__,
+        description=API_DESCRIPTION,
+        lifespan=lifespan,
+        responses=common,
+    )
+    app.state.service = state
+    install_handlers(app)
+    for router in (predict.router, models.router, health.router, metrics.router):
+        app.include_router(router)
+    app.add_middleware(ServiceMiddleware, state=state)
+    return app

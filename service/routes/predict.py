@@ -1,0 +1,107 @@
+"""``POST /predict``: K sampled futures for every agent of every scene."""
+
+from __future__ import annotations
+
+import json
+
+from fastapi import APIRouter
+from fastapi.responses import Response
+
+from service.batching import BatcherClosed, QueueFull
+from service.deps import StateDep
+from service.errors import ApiError
+from service.registry import NonFinitePrediction
+from service.schemas import ErrorResponse, PredictRequest, PredictResponse
+
+router = APIRouter(tags=["predict"])
+
+ERROR_RESPONSES: dict[int | str, dict[str, object]] = {
+    413: {"model": ErrorResponse, "description": "the body exceeds WAGDAT_MAX_BODY_BYTES"},
+    422: {"model": ErrorResponse, "description": "a field is invalid; loc names it"},
+    503: {"model": ErrorResponse, "description": "queue full or not ready: retry after Retry-After seconds"},
+}
+
+
+def _num_samples(body: PredictRequest, state: StateDep) -> int:
+    # An absent num_samples is the contract's default of 20, lowered to the service's limit if that is smaller.
+    if "num_samples" not in body.model_fields_set:
+        return min(body.num_samples, state.settings.max_samples)
+    return body.num_samples
+
+
+def _check_limits(body: PredictRequest, state: StateDep, max_horizon: int) -> None:
+    s = state.settings
+    if _num_samples(body, state) > s.max_samples:
+        raise ApiError(422, ["body", "num_samples"], f"at most {s.max_samples} samples", "limit_exceeded")
+    if body.horizon_steps is not None and body.horizon_steps > max_horizon:
+        raise ApiError(
+            422,
+            ["body", "horizon_steps"],
+            f"at most the model's trained horizon of {max_horizon} steps",
+            "limit_exceeded",
+        )
+    if len(body.scenes) > s.max_scenes:
+        raise ApiError(422, ["body", "scenes"], f"at most {s.max_scenes} scenes per request", "limit_exceeded")
+    for i, scene in enumerate(body.scenes):
+        if len(scene.agents) > s.max_agents:
+            raise ApiError(
+                422, ["body", "scenes", i, "agents"], f"at most {s.max_agents} agents per scene", "limit_exceeded"
+            )
+        for j, agent in enumerate(scene.agents):
+            if len(agent.history) > s.max_history_points:
+                raise ApiError(
+                    422,
+                    ["body", "scenes", i, "agents", j, "history"],
+                    f"at most {s.max_history_points} points per history",
+                    "limit_exceeded",
+                )
+
+
+@router.post(
+    "/predict",
+    response_model=PredictResponse,
+    summary="Sample K futures per agent",
+    description=(
+        "Histories are oldest first and spaced by the model's dt; samples come back in the request's coordinate "
+        "frame, scenes and agents in request order. The same request with the same seed gives the same samples."
+    ),
+    responses=ERROR_RESPONSES,
+)
+async def predict(body: PredictRequest, state: StateDep) -> Response:
+    registry, batcher = state.registry, state.batcher
+    if registry is None or batcher is None or not state.ready or state.shutting_down:
+        raise ApiError(503, [], "the service is starting or shutting down", "not_ready", {"Retry-After": "1"})
+    model = registry.get(body.model)
+    if model is None:
+        known = ", ".join(sorted(registry.models))
+        raise ApiError(422, ["body", "model"], f"unknown model {body.model!r} (served: {known})", "unknown_model")
+    info = model.info
+    _check_limits(body, state, info.horizon_steps)
+    horizon = body.horizon_steps if body.horizon_steps is not None else info.horizon_steps
+    num_samples = _num_samples(body, state)
+    retry = {"Retry-After": str(state.settings.retry_after_s)}
+    try:
+        scenes = await batcher.submit(model, body.scenes, num_samples, horizon, body.seed)
+    except QueueFull as exc:
+        state.metrics.rejected.labels(reason="queue_full").inc()
+        raise ApiError(503, [], f"the service is at capacity ({exc}): retry later", "queue_full", retry) from None
+    except BatcherClosed:
+        raise ApiError(503, [], "the service is shutting down", "not_ready", retry) from None
+    except NonFinitePrediction:
+        raise ApiError(
+            422,
+            ["body", "scenes"],
+            "the model produced non-finite values for these histories (coordinates or speeds out of its range)",
+            "non_finite_prediction",
+        ) from None
+    payload = {
+        "model": model.name,
+        "model_version": info.version,
+        "dt": info.dt,
+        "horizon_steps": horizon,
+        "num_samples": num_samples,
+        "scenes": scenes,
+    }
+    # Serialised here rather than through the response model: the samples are already plain finite floats, and
+    # validating ~10^5 numbers again would cost more than the forward pass of a small model.
+    return Response(json.dumps(payload, allow_nan=False, separators=(",", ":")), media_type="application/json")

@@ -1,0 +1,120 @@
+"""Dynamic batching: waiting compatible requests share a forward pass; seeded ones run alone; the queue is bounded."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+from typing import Any
+
+import httpx
+import pytest
+
+from service.settings import Settings
+from tests.service.conftest import FakeCVM, agent, body, client_for, make_registry
+
+pytestmark = pytest.mark.anyio
+
+
+def req(x0: float, **kw: Any) -> dict[str, Any]:
+    return body([[agent("a", [[x0, 0.0], [x0 + 1.0, 0.0]])]], num_samples=2, **kw)
+
+
+async def _hold_first(c: httpx.AsyncClient, fake: FakeCVM) -> asyncio.Task[httpx.Response]:
+    """Start a request whose forward pass blocks on ``fake.gate`` until the test sets it."""
+    fake.gate = threading.Event()
+    fake.calls.clear()  # drop the warm-up pass
+    first = asyncio.create_task(c.post("/predict", json=req(100.0)))
+    for _ in range(500):
+        if fake.calls:
+            return first
+        await asyncio.sleep(0.01)
+    raise AssertionError("the first forward pass never started")
+
+
+async def _queued(c: httpx.AsyncClient, n: int) -> None:
+    for _ in range(500):
+        if c.app.state.service.batcher.depth >= n:  # type: ignore[attr-defined]
+            return
+        await asyncio.sleep(0.01)
+    raise AssertionError(f"{n} requests never queued")
+
+
+async def test_waiting_requests_are_merged_and_split_back(tmp_path: Any) -> None:
+    fake = FakeCVM(noise=0.0)
+    async with client_for(Settings(model_dir=tmp_path, batch_window_ms=0.0), make_registry(fake)) as c:
+        alone = [(await c.post("/predict", json=req(x))).json() for x in (0.0, 10.0, 20.0)]
+        first = await _hold_first(c, fake)
+        rest = [asyncio.create_task(c.post("/predict", json=req(x))) for x in (0.0, 10.0, 20.0)]
+        await _queued(c, 3)
+        fake.gate.set()  # type: ignore[union-attr]
+        merged = [r.json() for r in await asyncio.gather(*rest)]
+        assert (await first).status_code == 200
+    assert [call.batch_size for call in fake.calls] == [1, 3]  # the three waiting requests: one pass
+    assert merged == alone
+
+
+async def test_seeded_requests_run_alone_and_keep_their_samples(tmp_path: Any) -> None:
+    fake = FakeCVM(noise=1.0)
+    async with client_for(Settings(model_dir=tmp_path), make_registry(fake)) as c:
+        alone = (await c.post("/predict", json=req(0.0, seed=9))).json()
+        first = await _hold_first(c, fake)
+        tasks = [asyncio.create_task(c.post("/predict", json=req(0.0, seed=9))) for _ in range(2)]
+        tasks.append(asyncio.create_task(c.post("/predict", json=req(5.0))))
+        await _queued(c, 3)
+        fake.gate.set()  # type: ignore[union-attr]
+        out = [r.json() for r in await asyncio.gather(*tasks)]
+        await first
+    assert [call.batch_size for call in fake.calls] == [1, 1, 1, 1]
+    assert out[0] == alone and out[1] == alone
+
+
+async def test_batching_off_runs_each_request_alone(tmp_path: Any) -> None:
+    fake = FakeCVM()
+    async with client_for(Settings(model_dir=tmp_path, batching=False), make_registry(fake)) as c:
+        first = await _hold_first(c, fake)
+        tasks = [asyncio.create_task(c.post("/predict", json=req(x))) for x in (0.0, 1.0)]
+        await _queued(c, 2)
+        fake.gate.set()  # type: ignore[union-attr]
+        assert all(r.status_code == 200 for r in await asyncio.gather(first, *tasks))
+    assert [call.batch_size for call in fake.calls] == [1, 1, 1]
+
+
+async def test_full_queue_answers_503_with_retry_after(tmp_path: Any) -> None:
+    fake = FakeCVM()
+    async with client_for(Settings(model_dir=tmp_path, max_queue=2, retry_after_s=3), make_registry(fake)) as c:
+        first = await _hold_first(c, fake)
+        queued = [asyncio.create_task(c.post("/predict", json=req(x))) for x in (0.0, 1.0)]
+        await _queued(c, 2)
+        refused = await c.post("/predict", json=req(2.0))
+        fake.gate.set()  # type: ignore[union-attr]
+        done = await asyncio.gather(first, *queued)
+        metrics = (await c.get("/metrics")).text
+    assert refused.status_code == 503 and refused.headers["retry-after"] == "3"
+    assert refused.json()["detail"][0]["type"] == "queue_full"
+    assert [r.status_code for r in done] == [200, 200, 200]
+    assert 'wagdat_rejected_total{reason="queue_full"} 1.0' in metrics
+
+
+async def test_a_failing_merged_pass_is_retried_one_by_one(tmp_path: Any) -> None:
+    fake = FakeCVM(noise=0.0)
+    async with client_for(Settings(model_dir=tmp_path), make_registry(fake)) as c:
+        first = await _hold_first(c, fake)
+        fake.fail_if = lambda batch: batch.batch_size > 1
+        tasks = [asyncio.create_task(c.post("/predict", json=req(x))) for x in (0.0, 1.0)]
+        await _queued(c, 2)
+        fake.gate.set()  # type: ignore[union-attr]
+        out = await asyncio.gather(first, *tasks)
+    assert [r.status_code for r in out] == [200, 200, 200]
+    assert [call.batch_size for call in fake.calls] == [1, 2, 1, 1]
+
+
+async def test_in_flight_limit_answers_503_before_reading_the_body(tmp_path: Any) -> None:
+    fake = FakeCVM()
+    async with client_for(Settings(model_dir=tmp_path, max_in_flight=1), make_registry(fake)) as c:
+        first = await _hold_first(c, fake)
+        refused = await c.post("/predict", json=req(2.0))
+        fake.gate.set()  # type: ignore[union-attr]
+        assert (await first).status_code == 200
+        assert (await c.get("/healthz")).status_code == 200  # other routes are not limited
+    assert refused.status_code == 503 and refused.headers["retry-after"] == "1"
+    assert refused.json()["detail"][0]["type"] == "queue_full"

@@ -1,0 +1,221 @@
+"""POST /predict in-process: shapes, order, seeds, limits, and every kind of bad input answered 4xx."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given
+from hypothesis import settings as hsettings
+from hypothesis import strategies as st
+
+from service.settings import Settings
+from tests.service.conftest import FakeCVM, agent, body, client_for, make_registry
+
+pytestmark = pytest.mark.anyio
+
+STRAIGHT = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]  # 2 m/s along +x at dt 0.5
+
+
+async def test_shapes_order_and_fields(settings: Settings, fake: FakeCVM) -> None:
+    req = body(
+        [[agent("z", STRAIGHT), agent("a", [[0, 0, 1.0], [0, 1, 1.0]], "pedestrian")], [agent("m", STRAIGHT)]],
+        num_samples=3,
+        horizon_steps=4,
+        seed=5,
+    )
+    async with client_for(settings, make_registry(fake)) as c:
+        r = await c.post("/predict", json=req)
+    assert r.status_code == 200, r.text
+    out = r.json()
+    assert (out["model"], out["model_version"], out["dt"]) == ("fake", "builtin", 0.5)
+    assert (out["horizon_steps"], out["num_samples"]) == (4, 3)
+    assert [s["scene_id"] for s in out["scenes"]] == ["s0", "s1"]
+    assert [a["agent_id"] for a in out["scenes"][0]["agents"]] == ["z", "a"]
+    assert all(s["context_used"] is False for s in out["scenes"])
+    samples = out["scenes"][0]["agents"][0]["samples"]
+    assert len(samples) == 3 and all(len(t) == 4 and all(len(p) == 3 for p in t) for t in samples)
+
+
+async def test_defaults_and_noiseless_values(settings: Settings) -> None:
+    exact = FakeCVM(noise=0.0)
+    async with client_for(settings, make_registry(exact)) as c:
+        r = await c.post("/predict", json=body([[agent("a", STRAIGHT)]]))
+    out = r.json()
+    assert out["num_samples"] == 20 and out["horizon_steps"] == 6
+    # 2 m/s along +x from x = 2: 3, 4, ... 8 m.
+    first = out["scenes"][0]["agents"][0]["samples"][0]
+    assert [p[0] for p in first] == pytest.approx([3.0, 4.0, 5.0, 6.0, 7.0, 8.0])
+    assert all(p[1] == 0.0 and p[2] == 0.0 for p in first)
+
+
+async def test_same_seed_same_samples_other_seed_differs(settings: Settings, fake: FakeCVM) -> None:
+    req = body([[agent("a", STRAIGHT), agent("b", STRAIGHT)]], num_samples=4, seed=123)
+    async with client_for(settings, make_registry(fake)) as c:
+        one = (await c.post("/predict", json=req)).json()
+        two = (await c.post("/predict", json=req)).json()
+        other = (await c.post("/predict", json={**req, "seed": 124})).json()
+    assert one == two
+    assert one["scenes"] != other["scenes"]
+
+
+async def test_model_selection_and_default(settings: Settings) -> None:
+    a, b = FakeCVM(name="alpha", horizon_steps=3), FakeCVM(name="beta", horizon_steps=8)
+    async with client_for(settings, make_registry(a, b, default="beta")) as c:
+        assert (await c.post("/predict", json=body([[agent("x", STRAIGHT)]]))).json()["model"] == "beta"
+        r = await c.post("/predict", json=body([[agent("x", STRAIGHT)]], model="alpha"))
+        assert r.json()["model"] == "alpha" and r.json()["horizon_steps"] == 3
+        r = await c.post("/predict", json=body([[agent("x", STRAIGHT)]], model="alpha", horizon_steps=4))
+        assert r.status_code == 422
+        assert r.json()["detail"][0]["loc"] == ["body", "horizon_steps"]
+
+
+def _nan_body() -> bytes:
+    return json.dumps(body([[agent("a", [[0.0, math.nan], [1.0, 0.0]])]])).encode()  # json.dumps writes NaN
+
+
+BAD: list[tuple[str, Any, list[Any]]] = [
+    ("nan", _nan_body(), ["body", "scenes", 0, "agents", 0, "history", 0, 1]),
+    (
+        "infinity",
+        b'{"scenes":[{"scene_id":"s","agents":[{"agent_id":"a","kind":"vehicle","history":[[0,Infinity],[1,0]]}]}]}',
+        ["body", "scenes", 0, "agents", 0, "history", 0, 1],
+    ),
+    ("one value", body([[agent("a", [[0.0], [1.0, 0.0]])]]), ["body", "scenes", 0, "agents", 0, "history", 0]),
+    (
+        "four values",
+        body([[agent("a", [[0, 0, 0, 0], [1, 0, 0, 0]])]]),
+        ["body", "scenes", 0, "agents", 0, "history", 0],
+    ),
+    ("mixed arity", body([[agent("a", [[0, 0], [1, 0, 0]])]]), ["body", "scenes", 0, "agents", 0, "history"]),
+    ("one point", body([[agent("a", [[0, 0]])]]), ["body", "scenes", 0, "agents", 0, "history"]),
+    ("duplicate ids", body([[agent("a", STRAIGHT), agent("a", STRAIGHT)]]), ["body", "scenes", 0, "agents"]),
+    ("empty scene", body([[]]), ["body", "scenes", 0, "agents"]),
+    ("no scenes", {"scenes": []}, ["body", "scenes"]),
+    ("too many scenes", body([[agent("a", STRAIGHT)]] * 257), ["body", "scenes"]),
+    ("too many agents", body([[agent(str(i), STRAIGHT) for i in range(257)]]), ["body", "scenes", 0, "agents"]),
+    ("k zero", body([[agent("a", STRAIGHT)]], num_samples=0), ["body", "num_samples"]),
+    ("k too big", body([[agent("a", STRAIGHT)]], num_samples=101), ["body", "num_samples"]),
+    ("k float", body([[agent("a", STRAIGHT)]], num_samples=2.0), ["body", "num_samples"]),
+    ("horizon zero", body([[agent("a", STRAIGHT)]], horizon_steps=0), ["body", "horizon_steps"]),
+    ("horizon past model", body([[agent("a", STRAIGHT)]], horizon_steps=7), ["body", "horizon_steps"]),
+    ("unknown model", body([[agent("a", STRAIGHT)]], model="nope"), ["body", "model"]),
+    ("unknown kind", body([[agent("a", STRAIGHT, "tram")]]), ["body", "scenes", 0, "agents", 0, "kind"]),
+    (
+        "string coordinate",
+        body([[agent("a", [["0", 0], [1, 0]])]]),
+        ["body", "scenes", 0, "agents", 0, "history", 0, 0],
+    ),
+    ("history not a list", body([[agent("a", "abc")]]), ["body", "scenes", 0, "agents", 0, "history"]),  # type: ignore[arg-type]
+    ("huge coordinate", body([[agent("a", [[1e30, 0], [1, 0]])]]), ["body", "scenes", 0, "agents", 0, "history", 0, 0]),
+    ("extra field", {**body([[agent("a", STRAIGHT)]]), "samples": 3}, ["body", "samples"]),
+    ("missing scenes", {"num_samples": 3}, ["body", "scenes"]),
+    ("not json", b"{scenes: [", ["body", 1]),
+    ("json array", [1, 2], ["body"]),
+    ("negative seed", body([[agent("a", STRAIGHT)]], seed=-1), ["body", "seed"]),
+]
+
+
+@pytest.mark.parametrize(("case", "payload", "loc"), BAD, ids=[b[0] for b in BAD])
+async def test_bad_input_is_4xx_naming_the_field(
+    settings: Settings, fake: FakeCVM, case: str, payload: Any, loc: list[Any]
+) -> None:
+    content = payload if isinstance(payload, bytes) else json.dumps(payload).encode()
+    async with client_for(settings, make_registry(fake)) as c:
+        r = await c.post("/predict", content=content, headers={"content-type": "application/json"})
+    assert r.status_code == 422, r.text
+    detail = r.json()["detail"]
+    assert isinstance(detail, list) and detail
+    assert all(set(item) == {"loc", "msg", "type"} and item["msg"] for item in detail)
+    assert loc in [item["loc"] for item in detail], detail
+
+
+async def test_settings_limits_are_enforced(tmp_path: Any, fake: FakeCVM) -> None:
+    s = Settings(model_dir=tmp_path, max_scenes=1, max_agents=1, max_samples=2, max_history_points=3)
+    async with client_for(s, make_registry(fake)) as c:
+        cases = [
+            (body([[agent("a", STRAIGHT)]] * 2), ["body", "scenes"]),
+            (body([[agent("a", STRAIGHT), agent("b", STRAIGHT)]]), ["body", "scenes", 0, "agents"]),
+            (body([[agent("a", STRAIGHT)]], num_samples=3), ["body", "num_samples"]),
+            (body([[agent("a", STRAIGHT + [[3.0, 0.0]])]]), ["body", "scenes", 0, "agents", 0, "history"]),
+        ]
+        for payload, loc in cases:
+            r = await c.post("/predict", json=payload)
+            assert r.status_code == 422 and r.json()["detail"][0]["loc"] == loc
+
+
+async def test_wrong_content_type_is_named(settings: Settings, fake: FakeCVM) -> None:
+    async with client_for(settings, make_registry(fake)) as c:
+        r = await c.post(
+            "/predict", content=json.dumps(body([[agent("a", STRAIGHT)]])), headers={"content-type": "text/plain"}
+        )
+    assert r.status_code == 422
+    assert r.json()["detail"][0]["loc"] == ["header", "content-type"]
+
+
+async def test_non_finite_model_output_is_422_not_500(settings: Settings) -> None:
+    class FarOut(FakeCVM):
+        """Overflows far from the origin (as a float32 model may): inf for histories past x = 1000 m."""
+
+        def predict(self, batch: Any, num_samples: int, **kw: Any) -> Any:
+            out = super().predict(batch, num_samples, **kw)
+            return out * math.inf if bool((batch.history[..., 0] > 1000).any()) else out
+
+    async with client_for(settings, make_registry(FarOut())) as c:
+        ok = await c.post("/predict", json=body([[agent("a", STRAIGHT)]]))
+        r = await c.post("/predict", json=body([[agent("a", [[5000.0, 0.0], [5001.0, 0.0]])]]))
+    assert ok.status_code == 200
+    assert r.status_code == 422 and r.json()["detail"][0]["type"] == "non_finite_prediction"
+
+
+points = st.lists(st.floats(allow_nan=True, allow_infinity=True, width=32), min_size=0, max_size=4)
+agents = st.fixed_dictionaries(
+    {
+        "agent_id": st.one_of(st.text(max_size=3), st.integers()),
+        "kind": st.sampled_from(["vehicle", "pedestrian", "bus", 3]),
+        "history": st.lists(points, max_size=4),
+    }
+)
+bodies = st.one_of(
+    st.fixed_dictionaries(
+        {
+            "scenes": st.lists(
+                st.fixed_dictionaries({"scene_id": st.text(max_size=3), "agents": st.lists(agents, max_size=3)}),
+                max_size=3,
+            )
+        },
+        optional={
+            "num_samples": st.one_of(st.integers(-5, 200), st.floats(), st.none()),
+            "horizon_steps": st.one_of(st.integers(-5, 20), st.text(max_size=2)),
+            "seed": st.integers(-(2**70), 2**70),
+            "model": st.sampled_from(["fake", "other", ""]),
+        },
+    ),
+    st.recursive(
+        st.none() | st.booleans() | st.floats() | st.text(max_size=4),
+        lambda c: st.lists(c, max_size=3) | st.dictionaries(st.text(max_size=3), c, max_size=3),
+        max_leaves=8,
+    ),
+)
+
+
+@hsettings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(payload=bodies)
+def test_generated_bodies_never_give_a_server_error(settings: Settings, payload: Any) -> None:
+    import anyio
+
+    async def run() -> None:
+        async with client_for(settings, make_registry(FakeCVM())) as c:
+            r = await c.post(
+                "/predict", content=json.dumps(payload).encode(), headers={"content-type": "application/json"}
+            )
+        assert r.status_code in (200, 422), r.text
+        out = r.json()
+        if r.status_code == 200:
+            assert len(out["scenes"]) == len(payload["scenes"])
+        else:
+            assert out["detail"] and all(isinstance(i["loc"], list) and i["msg"] for i in out["detail"])
+
+    anyio.run(run)
