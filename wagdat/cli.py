@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "wagdat.data.commands",  # data eth-ucy, data maps, data plot
     "wagdat.commands",  # train, evaluate
     "service.commands",  # serve
+    "sumo_scenarios.cosim_commands",  # cosim, demo
 )
 
 GROUPS = {

@@ -1,0 +1,136 @@
+"""Training throughput of every shipped config on a dataset, and the projected wall time of the default schedule.
+
+    python benchmarks/train_speed.py --dataset DIR [--steps 8] [--threads 2] [--configs vehicles.toml,mm_mlp.toml]
+
+For each config: the model is built as ``wagdat train`` builds it, one warm-up step is run, then ``--steps``
+optimizer steps (collate included, batches of the config's ``batch_size``) are timed, giving scenes/s and
+agents/s; validation throughput (K = ``val_k`` samples) is timed on a few batches too. The default config
+(``vehicles.toml``) is then projected: ``epochs x (train scenes / train rate + validated scenes / val rate)``,
+and the number of epochs that fit its ``max_train_minutes`` budget. Prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+from pathlib import Path
+
+import torch
+
+from wagdat.registry import model_class
+from wagdat.train import TrainConfig, _subset_indices, make_collator, make_torch_dataset, maps_state, open_dataset
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "wagdat" / "configs"
+DEFAULT = "vehicles.toml"
+
+
+def measure(config_path: Path, data, steps: int, val_batches: int) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    cfg = TrainConfig.from_toml(config_path)
+    s = cfg.train
+    torch.manual_seed(s.seed)
+    extra = {
+        "dt": data.dt,
+        "history_steps": data.history_steps,
+        "horizon_steps": data.horizon_steps,
+        "kind": data.kind,
+        "context_maps": maps_state(data.maps),
+        "patch_spec": {
+            "size": cfg.data.patch_size,
+            "resolution": cfg.data.patch_resolution,
+            "forward_offset": cfg.data.patch_forward_offset,
+        },
+        "patch_size": cfg.data.patch_size,
+    }
+    model = model_class(cfg.model.name).from_config(dict(cfg.model.options), extra)
+    model.train()
+    use_context = {"on": True, "off": False}.get(cfg.data.context, bool(model.info.uses_context))
+    gen = torch.Generator().manual_seed(s.seed)
+    collate = make_collator(data.maps, cfg.data, use_context, s.context_dropout, gen)
+    train_ds = make_torch_dataset(data.split("train"))
+    loader = torch.utils.data.DataLoader(
+        train_ds, batch_size=s.batch_size, shuffle=True, collate_fn=collate, generator=gen, drop_last=True
+    )
+    opt = torch.optim.Adam(model.parameters(), lr=s.lr)
+    batches = itertools.cycle(loader)
+
+    def step() -> tuple[int, int]:
+        batch = next(batches)
+        loss = model.training_loss(batch)["loss"]
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), s.grad_clip or float("inf"))
+        opt.step()
+        return batch.batch_size, int(batch.agent_mask.sum())
+
+    step()  # warm-up
+    scenes = agents = 0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        b, a = step()
+        scenes, agents = scenes + b, agents + a
+    train_s = time.perf_counter() - t0
+
+    model.eval()
+    val_collate = make_collator(data.maps, cfg.data, use_context)
+    val_ds = make_torch_dataset(data.split("val"))
+    val_loader = torch.utils.data.DataLoader(val_ds, batch_size=s.batch_size, collate_fn=val_collate)
+    val_scenes = 0
+    t0 = time.perf_counter()
+    with torch.inference_mode():
+        for batch in itertools.islice(val_loader, val_batches):
+            model.predict(batch.without_future(), s.val_k, generator=torch.Generator().manual_seed(0))
+            val_scenes += batch.batch_size
+    val_s = time.perf_counter() - t0
+    n_val = len(_subset_indices(len(val_ds), s.val_max_scenes, s.seed + 1))
+    return {
+        "scenes_per_s": scenes / train_s,
+        "agents_per_s": agents / train_s,
+        "val_scenes_per_s": val_scenes / val_s,
+        "train_scenes": float(len(_subset_indices(len(train_ds), s.max_train_scenes, s.seed))),
+        "val_scenes": float(n_val),
+        "epochs": float(s.epochs),
+        "budget_min": s.max_train_minutes,
+        "params": float(sum(p.numel() for p in model.parameters())),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dataset", type=Path, required=True)
+    parser.add_argument("--steps", type=int, default=8, help="timed optimizer steps per config")
+    parser.add_argument("--val-batches", type=int, default=2)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--configs", default="", help="comma-separated config file names (default: all shipped)")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    data = open_dataset(args.dataset)
+    names = [n for n in args.configs.split(",") if n] or sorted(p.name for p in CONFIG_DIR.glob("*.toml"))
+    names = [n for n in names if not (n == "pedestrians.toml" and data.kind != "pedestrian")]
+    print(f"dataset {args.dataset}: kind {data.kind}, torch threads {args.threads}, {args.steps} timed steps")
+    print("| config | params | train scenes/s | train agents/s | val scenes/s (K=val_k) | epoch (min) |")
+    print("|---|---|---|---|---|---|")
+    results = {}
+    for name in names:
+        r = measure(CONFIG_DIR / name, data, args.steps, args.val_batches)
+        results[name] = r
+        epoch_min = (r["train_scenes"] / r["scenes_per_s"] + r["val_scenes"] / r["val_scenes_per_s"]) / 60
+        print(
+            f"| {name} | {int(r['params'])} | {r['scenes_per_s']:.1f} | {r['agents_per_s']:.0f} | "
+            f"{r['val_scenes_per_s']:.1f} | {epoch_min:.2f} |",
+            flush=True,
+        )
+    if DEFAULT in results:
+        r = results[DEFAULT]
+        epoch_min = (r["train_scenes"] / r["scenes_per_s"] + r["val_scenes"] / r["val_scenes_per_s"]) / 60
+        total = epoch_min * r["epochs"]
+        fit = int(r["budget_min"] // epoch_min) if r["budget_min"] and epoch_min > 0 else int(r["epochs"])
+        print(
+            f"\n{DEFAULT}: {int(r['train_scenes'])} train scenes, {epoch_min:.2f} min per epoch; "
+            f"{int(r['epochs'])} epochs would take {total:.1f} min; the {r['budget_min']:.0f} min budget "
+            f"fits {min(fit, int(r['epochs']))} epochs."
+        )
+
+
+if __name__ == "__main__":
+    main()

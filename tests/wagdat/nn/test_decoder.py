@@ -1,0 +1,58 @@
+"""Saturation bounds and the two decoders."""
+
+from __future__ import annotations
+
+import torch
+
+from wagdat.dynamics import BicycleState
+from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder, saturate
+
+
+def test_saturation_never_exceeded() -> None:
+    raw = torch.cat([torch.randn(1000, 2) * 100, torch.tensor([[1e9, -1e9], [-1e9, 1e9], [0.0, 0.0]])])
+    c = saturate(raw, max_accel=3.0, max_decel=7.0, max_steer_rate=0.5)
+    assert bool((c[:, 0] <= 3.0).all() and (c[:, 0] >= -7.0).all())
+    assert bool((c[:, 1].abs() <= 0.5).all())
+    assert bool((c[-1] == 0).all())
+    torch.testing.assert_close(c[-3], torch.tensor([3.0, -0.5]))
+    torch.testing.assert_close(c[-2], torch.tensor([-7.0, 0.5]))
+
+
+def test_bicycle_decoder_kinematic_limits() -> None:
+    torch.manual_seed(5)
+    dec = BicycleDecoder(in_dim=6, hidden=16, max_accel=2.0, max_decel=5.0, max_steer_rate=0.4, max_steer=0.5)
+    with torch.no_grad():
+        dec.core.head.weight.mul_(1e4)  # force saturated controls
+    m = 32
+    zeros = torch.zeros(m)
+    init = BicycleState(x=zeros, y=zeros, psi=zeros, v=torch.rand(m) * 10, delta=zeros)
+    axle = torch.full((m,), 1.4)
+    poses, controls, speeds = dec(torch.randn(m, 6), init, axle, axle, steps=8, dt=0.5)
+    assert poses.shape == (m, 8, 3) and controls.shape == (m, 8, 2) and speeds.shape == (m, 8)
+    dv = torch.diff(torch.cat([init.v[:, None], speeds], 1), dim=1) / 0.5
+    assert bool((dv <= 2.0 + 1e-5).all() and (dv >= -5.0 - 1e-5).all())
+    assert bool((speeds >= 0).all())
+    assert bool((controls[..., 1].abs() <= 0.4).all())
+
+
+def test_displacement_decoder_starts_at_constant_velocity() -> None:
+    dec = DisplacementDecoder(in_dim=4, hidden=8, position_scale=1.0, cv_residual=True)
+    with torch.no_grad():
+        dec.core.head.weight.zero_()
+    v0 = torch.tensor([1.0, 0.0])
+    poses = dec(torch.randn(2, 4), v0, steps=3, dt=0.4)
+    torch.testing.assert_close(poses[0, :, 0], torch.tensor([0.4, 0.8, 1.2]))
+    torch.testing.assert_close(poses[0, :, 1:], torch.zeros(3, 2))
+    # A standing agent keeps its heading (0) instead of atan2 of a zero step.
+    torch.testing.assert_close(poses[1], torch.zeros(3, 3))
+
+
+def test_zero_input_gru_matches_nn_gru() -> None:
+    from wagdat.nn.decoder import _GRUCore
+
+    torch.manual_seed(6)
+    core = _GRUCore(in_dim=5, hidden=7, out_dim=2, input_every_step=False)
+    x = torch.randn(4, 5)
+    seq = torch.cat([x[:, None], torch.zeros(4, 3, 5)], dim=1)
+    ref, _ = core.gru(seq)
+    torch.testing.assert_close(core._zero_input_gru(x, 4), ref, atol=1e-6, rtol=1e-5)

@@ -1,0 +1,89 @@
+"""The kinematic bicycle cell against hand-integrated values."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+import torch
+
+from wagdat.dynamics import BicycleState, bicycle_step, initial_steering, rollout_bicycle, slip_angle, wrap_angle
+
+
+def _state(shape: tuple[int, ...], v: float = 0.0, delta: float = 0.0, psi: float = 0.0) -> BicycleState:
+    z = torch.zeros(shape, dtype=torch.float64)
+    return BicycleState(x=z.clone(), y=z.clone(), psi=z + psi, v=z + v, delta=z + delta)
+
+
+@pytest.mark.parametrize("shape", [(), (3,), (2, 4)])
+def test_from_rest_constant_acceleration(shape: tuple[int, ...]) -> None:
+    # 0.6 m/s^2 for 0.1 s from rest: x = 0.5 * 0.6 * 0.1^2 = 0.003 m, v = 0.06 m/s.
+    control = torch.zeros(*shape, 2, dtype=torch.float64)
+    control[..., 0] = 0.6
+    one = torch.ones(shape, dtype=torch.float64)
+    s = bicycle_step(_state(shape), control, 0.1, 1.35 * one, 1.35 * one, 0.6)
+    torch.testing.assert_close(s.x, torch.full(shape, 0.003, dtype=torch.float64))
+    torch.testing.assert_close(s.v, torch.full(shape, 0.06, dtype=torch.float64))
+    torch.testing.assert_close(s.y, torch.zeros(shape, dtype=torch.float64))
+
+
+def test_rollout_constant_acceleration_heading_rotated() -> None:
+    # Heading pi/2 (north), 2 m/s^2 for 4 steps of 0.5 s: y(t) = t^2, x = 0.
+    control = torch.tensor([[2.0, 0.0]] * 4, dtype=torch.float64)
+    one = torch.ones((), dtype=torch.float64)
+    poses, final = rollout_bicycle(_state((), psi=math.pi / 2), control, 0.5, one, one, 0.6, substeps=3)
+    t = torch.tensor([0.5, 1.0, 1.5, 2.0], dtype=torch.float64)
+    torch.testing.assert_close(poses[:, 1], t**2)
+    torch.testing.assert_close(poses[:, 0], torch.zeros(4, dtype=torch.float64), atol=1e-12, rtol=0)
+    torch.testing.assert_close(final.v, torch.tensor(4.0, dtype=torch.float64))
+
+
+def test_constant_steering_traces_circle_of_predicted_radius() -> None:
+    v, delta, l_f, l_r = 5.0, 0.2, 1.2, 1.5
+    beta = math.atan(l_r / (l_f + l_r) * math.tan(delta))
+    radius = l_r / math.sin(beta)
+    # The centre lies to the left of the initial velocity direction (psi + beta = beta).
+    centre = torch.tensor([-radius * math.sin(beta), radius * math.cos(beta)], dtype=torch.float64)
+    controls = torch.zeros(20, 2, dtype=torch.float64)
+    lf, lr = torch.tensor(l_f, dtype=torch.float64), torch.tensor(l_r, dtype=torch.float64)
+    poses, final = rollout_bicycle(_state((), v=v, delta=delta), controls, 0.5, lf, lr, 0.6, substeps=1)
+    dist = (poses[:, :2] - centre).norm(dim=-1)
+    torch.testing.assert_close(dist, torch.full((20,), radius, dtype=torch.float64))
+    # psi' = v / l_r sin(beta): after 10 s the heading turned by 10 v sin(beta) / l_r (wrapped).
+    expected = torch.tensor(10 * v * math.sin(beta) / l_r, dtype=torch.float64)
+    torch.testing.assert_close(final.psi, wrap_angle(expected))
+    torch.testing.assert_close(slip_angle(torch.tensor(delta), torch.tensor(l_f), torch.tensor(l_r)).item(), beta)
+
+
+def test_speed_never_negative_and_steering_clipped() -> None:
+    control = torch.tensor([-8.0, 3.0], dtype=torch.float64)
+    one = torch.ones((), dtype=torch.float64)
+    state = _state((), v=1.0)
+    for _ in range(10):
+        state = bicycle_step(state, control, 0.25, one, one, 0.5)
+        assert state.v >= 0.0
+        assert abs(float(state.delta)) <= 0.5 + 1e-12
+    assert float(state.v) == 0.0
+    assert float(state.delta) == pytest.approx(0.5)
+
+
+def test_wrap_angle_range() -> None:
+    a = torch.tensor([0.0, math.pi, -math.pi, 3 * math.pi, -3.5 * math.pi, 7.0], dtype=torch.float64)
+    w = wrap_angle(a)
+    assert bool(((w > -math.pi) & (w <= math.pi + 1e-12)).all())
+    torch.testing.assert_close(torch.cos(w), torch.cos(a))
+    torch.testing.assert_close(torch.sin(w), torch.sin(a), atol=1e-12, rtol=0)
+
+
+def test_initial_steering_inverts_yaw_rate() -> None:
+    delta = torch.tensor([-0.3, 0.0, 0.1, 0.25], dtype=torch.float64)
+    axle = torch.full((4,), 1.4, dtype=torch.float64)
+    v = torch.full((4,), 6.0, dtype=torch.float64)
+    yaw_rate = v / axle * torch.sin(slip_angle(delta, axle, axle))
+    est = initial_steering(yaw_rate, v, axle, axle, 0.6, torch.ones(4, dtype=torch.bool))
+    torch.testing.assert_close(est, delta)
+    # Unobserved or (nearly) stationary: zero.
+    slow = initial_steering(yaw_rate, v * 0.05, axle, axle, 0.6, torch.ones(4, dtype=torch.bool))
+    assert bool((slow == 0).all())
+    none = initial_steering(yaw_rate, v, axle, axle, 0.6, torch.zeros(4, dtype=torch.bool))
+    assert bool((none == 0).all())

@@ -1,0 +1,118 @@
+"""Tests of ``wagdat.evaluate`` and ``wagdat evaluate`` on a tiny synthetic dataset and a fake trained model."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from tests.wagdat.test_train import make_dataset, run_cli, write_config
+from wagdat.errors import UserError
+from wagdat.evaluate import EvalSettings, evaluate, format_table, horizons_for, network_label
+from wagdat.train import TrainConfig, train
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """(dataset dir, checkpoint of a fake model trained one epoch)."""
+    root = tmp_path_factory.mktemp("eval")
+    dataset = make_dataset(root / "ds")
+    cfg = TrainConfig.from_toml(write_config(root / "c.toml", train="lr = 0.05")).replace_train(epochs=1)
+    train(dataset, cfg, root / "run", device="cpu")
+    return dataset, root / "run" / "best.pt"
+
+
+def _walk_numbers(value: Any) -> list[float]:
+    if isinstance(value, bool):
+        return []
+    if isinstance(value, int | float):
+        return [float(value)]
+    if isinstance(value, dict):
+        return [x for v in value.values() for x in _walk_numbers(v)]
+    if isinstance(value, list):
+        return [x for v in value for x in _walk_numbers(v)]
+    return []
+
+
+def test_horizons() -> None:
+    assert horizons_for("vehicle", 0.5, 10) == [2, 4, 6, 8, 10]
+    assert horizons_for("pedestrian", 0.4, 12) == [12]
+    assert horizons_for("vehicle", 0.4, 12) == [5, 10, 12]  # 2 s, 4 s and the full 4.8 s
+    assert network_label("roundabout") == "RA (roundabout)" and network_label("eth") == "eth"
+
+
+def test_evaluate_cli_writes_results_table_and_plots(
+    trained: tuple[Path, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    dataset, ckpt = trained
+    out = tmp_path / "eval"
+    args = ["evaluate", "--checkpoint", str(ckpt), "--dataset", str(dataset), "--baselines", "cvm,lr"]
+    assert run_cli([*args, "-k", "5", "--plot-scenes", "1", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    report = json.loads((out / "results.json").read_text())
+    table = (out / "table.md").read_text()
+    assert "| scenario | horizon | fake-linear | cvm | lr |" in table and table.strip() in printed
+    assert list(report["results"]) == ["fake-linear", "cvm", "lr"]
+    assert set(report["counts"]) == {"roundabout", "intersection", "all"}
+    assert report["counts"]["all"]["scenes"] == sum(
+        report["counts"][n]["scenes"] for n in ("roundabout", "intersection")
+    )
+    assert report["models"]["fake-linear"]["version"] != "builtin" and report["models"]["cvm"]["source"] == "builtin"
+    # every figure is a finite number (none was left NaN / null)
+    for model, per_net in report["results"].items():
+        for net, per in per_net.items():
+            assert set(per) == {"1.0s", "2.0s", "3.0s", "4.0s", "5.0s", "full"}, (model, net)
+            assert None not in per["5.0s"].values() and None not in per["full"].values(), (model, net)
+            assert all(math.isfinite(x) for x in _walk_numbers(per))
+            assert 0 <= per["5.0s"]["miss_rate_5"] <= 1 and 0 <= per["full"]["kinematic_feasibility"] <= 1
+    # CVM's error grows with the horizon (the synthetic vehicles drive on arcs)
+    cvm = report["results"]["cvm"]["all"]
+    ades = [cvm[f"{s}.0s"]["minADE_5"] for s in range(1, 6)]
+    fdes = [cvm[f"{s}.0s"]["minFDE_5"] for s in range(1, 6)]
+    assert all(a < b for a, b in zip(ades, ades[1:], strict=False)), ades
+    assert all(a < b for a, b in zip(fdes, fdes[1:], strict=False)), fdes
+    # a deterministic baseline: its K = 1 mean equals its best of K
+    assert cvm["5.0s"]["ADE_1_mean"] == pytest.approx(cvm["5.0s"]["minADE_5"])
+    # pooled "all" lies between the networks
+    per_net = [report["results"]["cvm"][n]["5.0s"]["minADE_5"] for n in ("roundabout", "intersection")]
+    assert min(per_net) - 1e-9 <= cvm["5.0s"]["minADE_5"] <= max(per_net) + 1e-9
+    plots = sorted(p.name for p in (out / "plots").glob("*.png"))
+    assert "error_vs_horizon_all.png" in plots and sum(p.startswith("scene") for p in plots) == 3
+
+
+def test_evaluate_is_deterministic_and_restricts_networks(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    dataset, ckpt = trained
+    settings = EvalSettings(k=4, seed=3, plot_scenes=0)
+    a = evaluate([ckpt], dataset, tmp_path / "a", ["cvm-s"], settings)
+    b = evaluate([ckpt], dataset, tmp_path / "b", ["cvm-s"], settings)
+    assert a["results"] == b["results"]
+    c = evaluate([ckpt], dataset, tmp_path / "c", ["cvm-s"], EvalSettings(k=4, seed=4, plot_scenes=0))
+    assert c["results"]["cvm-s"] != a["results"]["cvm-s"]  # another seed, other samples
+
+    only = evaluate([ckpt], dataset, tmp_path / "d", [], EvalSettings(k=4, network="roundabout", plot_scenes=0))
+    assert set(only["counts"]) == {"roundabout", "all"} and only["counts"]["all"] == only["counts"]["roundabout"]
+    assert only["results"]["fake-linear"]["roundabout"] == only["results"]["fake-linear"]["all"]
+    no_ctx = evaluate([ckpt], dataset, tmp_path / "e", [], EvalSettings(k=4, no_context=True, plot_scenes=0))
+    assert no_ctx["settings"]["no_context"] and "No context maps used" in format_table(no_ctx)
+
+
+def test_evaluate_bad_inputs(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    dataset, ckpt = trained
+    with pytest.raises(UserError, match="unknown builtin baseline 'nope'"):
+        evaluate([], dataset, tmp_path / "o", ["nope"])
+    with pytest.raises(UserError, match="trained baselines come as --checkpoint"):
+        evaluate([], dataset, tmp_path / "o", ["mm-mlp"])
+    with pytest.raises(UserError, match="checkpoint not found"):
+        evaluate([tmp_path / "missing.pt"], dataset, tmp_path / "o", [])
+    with pytest.raises(UserError, match="has no scenes"):
+        evaluate([ckpt], dataset, tmp_path / "o", [], EvalSettings(network="highway_ramp"))
+    with pytest.raises(UserError, match="nothing to evaluate"):
+        evaluate([], dataset, tmp_path / "o", [])
+    with pytest.raises(UserError, match="not found"):
+        evaluate([ckpt], tmp_path / "no_dataset", tmp_path / "o", [])
+    assert not (tmp_path / "o").exists()
+    with pytest.raises(ValueError, match="-k"):
+        EvalSettings(k=1)

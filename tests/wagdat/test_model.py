@@ -1,0 +1,250 @@
+"""Social-WaGDAT: invariances, masks, gradients, determinism, checkpoints."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import pytest
+import torch
+
+from wagdat.checkpoint import load_predictor, save_model
+from wagdat.config import ModelConfig
+from wagdat.data.batch import SceneBatch
+from wagdat.errors import UserError
+from wagdat.layout import HEADING, XY
+from wagdat.model import SocialWaGDAT
+from wagdat.nn.features import rotate
+from wagdat.nn.synthetic import synthetic_batch
+from wagdat.predictor import Predictor
+from wagdat.registry import TrainableModel, model_class
+
+EXTRA = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
+VARIANTS = ["T+C+K", "T", "T+C", "T+C-noatt"]
+
+
+def _model(variant: str = "T+C+K", **config) -> SocialWaGDAT:
+    torch.manual_seed(0)
+    return SocialWaGDAT.from_config({"variant": variant, **config}, EXTRA).eval()
+
+
+def _batch(seed: int = 0, **kw) -> SceneBatch:
+    g = torch.Generator().manual_seed(seed)
+    kw.setdefault("spread_m", 25.0)
+    return synthetic_batch(3, 5, 4, 6, generator=g, **kw)
+
+
+def _seeded(model: SocialWaGDAT, batch: SceneBatch, seed: int = 7, k: int = 3, **kw) -> torch.Tensor:
+    return model.predict(batch, k, generator=torch.Generator().manual_seed(seed), **kw)
+
+
+def test_registered_and_protocols() -> None:
+    model = _model()
+    assert model_class("wagdat") is SocialWaGDAT
+    assert isinstance(model, Predictor) and isinstance(model, TrainableModel)
+    assert model.info.name == "wagdat" and model.info.uses_context and model.info.horizon_steps == 6
+    assert not _model("T").info.uses_context
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_shapes_and_padding_zero(variant: str) -> None:
+    model, batch = _model(variant), _batch()
+    out = _seeded(model, batch, k=4)
+    assert out.shape == (3, 5, 4, 6, 3)
+    assert torch.isfinite(out).all()
+    assert bool((out[~batch.agent_mask] == 0).all())
+    heading = out[..., HEADING][batch.agent_mask]
+    assert bool(((heading > -math.pi - 1e-6) & (heading <= math.pi + 1e-6)).all())
+    assert model.predict(batch, 2, horizon_steps=2).shape == (3, 5, 2, 2, 3)
+    with pytest.raises(ValueError, match="horizon_steps"):
+        model.predict(batch, 2, horizon_steps=7)
+
+
+@pytest.mark.parametrize("variant", ["T+C+K", "T+C"])
+def test_permutation_equivariance(variant: str) -> None:
+    model, batch = _model(variant), _batch(missing_prob=0.0)
+    batch = replace(batch, agent_mask=torch.ones_like(batch.agent_mask))  # every slot real
+    batch = replace(
+        batch, length=torch.nan_to_num(batch.length, nan=4.0), history_mask=torch.ones_like(batch.history_mask)
+    )
+    perm = torch.tensor([3, 0, 4, 2, 1])
+    permuted = SceneBatch(
+        history=batch.history[:, perm],
+        history_mask=batch.history_mask[:, perm],
+        agent_mask=batch.agent_mask[:, perm],
+        length=batch.length[:, perm],
+        width=batch.width[:, perm],
+        kind=batch.kind[:, perm],
+        context_history=batch.context_history[:, perm],
+        context_valid=batch.context_valid,
+    )
+    out = model.predict(batch, 2, mode="mean")
+    out_p = model.predict(permuted, 2, mode="mean")
+    torch.testing.assert_close(out_p, out[:, perm], atol=1e-4, rtol=1e-4)
+
+
+def test_padding_agents_do_not_change_others() -> None:
+    model, batch = _model(), _batch()
+    out = _seeded(model, batch)
+    b, n = batch.agent_mask.shape
+
+    def pad(t: torch.Tensor, fill: float) -> torch.Tensor:
+        extra = torch.full((b, 1, *t.shape[2:]), fill, dtype=t.dtype)
+        return torch.cat([t, extra], dim=1)
+
+    padded = SceneBatch(
+        history=pad(batch.history, 1e4),  # garbage, masked
+        history_mask=pad(batch.history_mask, True),  # even a "valid" mask must not matter for a padding agent
+        agent_mask=pad(batch.agent_mask, False),
+        length=pad(batch.length, 123.0),
+        width=pad(batch.width, 1.0),
+        kind=pad(batch.kind, 0),
+        context_history=pad(batch.context_history, 7.0),
+        context_valid=batch.context_valid,
+    )
+    out_p = _seeded(model, padded)
+    torch.testing.assert_close(out_p[:, :n], out, atol=1e-5, rtol=1e-5)
+    assert bool((out_p[:, n] == 0).all())
+
+
+@pytest.mark.parametrize("variant", ["T+C+K", "T+C"])
+def test_rotation_translation_invariance(variant: str) -> None:
+    model, batch = _model(variant), _batch()
+    angle, shift = 1.1, torch.tensor([37.0, -52.0])
+    hist = batch.history.clone()
+    hist[..., XY] = rotate(hist[..., XY], torch.tensor(angle)) + shift
+    hist[..., HEADING] = hist[..., HEADING] + angle
+    moved = replace(batch.without_future(), history=hist)
+    out = _seeded(model, batch)
+    out_m = _seeded(model, moved)
+    real = batch.agent_mask
+    expected_xy = rotate(out[..., :2], torch.tensor(angle)) + shift
+    torch.testing.assert_close(out_m[..., :2][real], expected_xy[real], atol=2e-3, rtol=1e-4)
+    d_heading = torch.remainder(out_m[..., 2] - out[..., 2] - angle + math.pi, 2 * math.pi) - math.pi
+    assert float(d_heading[real].abs().max()) < 1e-3
+
+
+def test_determinism_under_generator() -> None:
+    model, batch = _model(), _batch()
+    a, b = _seeded(model, batch, seed=1), _seeded(model, batch, seed=1)
+    c = _seeded(model, batch, seed=2)
+    assert torch.equal(a, b)
+    assert not torch.allclose(a, c)
+    m1, m2 = model.predict(batch, 3, mode="mean"), model.predict(batch, 3, mode="mean")
+    assert torch.equal(m1, m2) and torch.equal(m1[:, :, 0], m1[:, :, 2])
+
+
+def test_predict_under_inference_mode() -> None:
+    model, batch = _model(), _batch()
+    with torch.inference_mode():
+        out = _seeded(model, batch)
+    torch.testing.assert_close(out, _seeded(model, batch))
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_training_loss_gradients_reach_every_parameter(variant: str) -> None:
+    model = _model(variant).train()
+    batch = replace(_batch(), context_valid=torch.tensor([True, False, True]))
+    out = model.training_loss(batch)
+    assert set(out) == {"loss", "l2", "kl", "mmd", "variety", "ade"}
+    assert all(torch.isfinite(v) for v in out.values())
+    out["loss"].backward()
+    missing = [n for n, p in model.named_parameters() if p.grad is None or not bool(p.grad.abs().sum() > 0)]
+    assert missing == []
+
+
+def test_padding_never_reaches_the_loss() -> None:
+    model = _model().train()
+    batch = _batch()
+    pad = ~batch.agent_mask
+    poisoned = replace(
+        batch,
+        history=torch.where(pad[..., None, None], torch.nan, batch.history),
+        future=torch.where(pad[..., None, None], torch.nan, batch.future),
+        future_mask=batch.future_mask | pad[..., None],
+        history_mask=batch.history_mask | pad[..., None],
+        length=torch.where(pad, torch.nan, batch.length),
+    )
+    torch.manual_seed(3)
+    ref = model.training_loss(batch)
+    torch.manual_seed(3)
+    out = model.training_loss(poisoned)
+    for key in ref:
+        torch.testing.assert_close(out[key], ref[key])
+
+
+def test_variety_term_off_in_paper_preset() -> None:
+    torch.manual_seed(0)
+    model = SocialWaGDAT(ModelConfig.paper(), dt=0.5, history_steps=4, horizon_steps=6)
+    out = model.training_loss(_batch())
+    assert float(out["variety"]) == 0.0 and model.prior is None
+    assert ModelConfig.vehicles().loss.variety_weight > 0
+
+
+def test_history_cut_and_horizon_prefix() -> None:
+    model = _model()
+    long = _batch(seed=3)
+    g = torch.Generator().manual_seed(3)
+    longer = synthetic_batch(3, 5, 6, 6, generator=g, spread_m=25.0)
+    cut = replace(
+        longer.without_future(),
+        history=longer.history[:, :, 2:],
+        history_mask=longer.history_mask[:, :, 2:],
+        context_history=longer.context_history[:, :, 2:],
+    )
+    torch.testing.assert_close(_seeded(model, longer), _seeded(model, cut))
+    full = _seeded(model, long)
+    torch.testing.assert_close(_seeded(model, long, horizon_steps=3), full[:, :, :, :3])
+
+
+def test_attention_weights_exposed() -> None:
+    model, batch = _model(), _batch()
+    model.predict(batch, 1, mode="mean")
+    att = model.attention_weights["history"]
+    topo = att["topological"]
+    cfg = model.config.graph
+    assert len(topo) == cfg.gdat_rounds
+    assert topo[0].shape == (3, 4, cfg.gdat_heads, 5, 5)
+    node_valid = (batch.history_mask & batch.agent_mask[..., None]).transpose(1, 2)  # [B, T, N]
+    sums = topo[0].sum(-1)  # [B, T, H, N]
+    v = node_valid[:, :, None, :].expand_as(sums)
+    torch.testing.assert_close(sums[v], torch.ones_like(sums[v]))
+    assert bool((sums[~v] == 0).all())
+    assert att["temporal"].shape == (3, 5, cfg.temporal_heads, 4)
+
+
+def test_checkpoint_round_trip(tmp_path) -> None:
+    model = SocialWaGDAT.from_config(
+        {"variant": "T+C+K", "graph": {"gdat_rounds": 1}},
+        {**EXTRA, "context_maps": {"roundabout": {"density": torch.ones(2, 2), "resolution": 1.0}}},
+    )
+    path = tmp_path / "m.pt"
+    save_model(path, "wagdat", model, meta={"note": "test"})
+    loaded = load_predictor(path)
+    assert isinstance(loaded, SocialWaGDAT)
+    assert loaded.config == model.config and loaded.info.version != "builtin"
+    assert torch.equal(loaded.context_maps_state["roundabout"]["density"], torch.ones(2, 2))
+    batch = _batch()
+    torch.testing.assert_close(_seeded(loaded, batch), _seeded(model.eval(), batch), atol=0, rtol=0)
+
+
+def test_pedestrian_model() -> None:
+    torch.manual_seed(0)
+    model = SocialWaGDAT.from_config({}, {"dt": 0.4, "history_steps": 4, "horizon_steps": 6, "kind": "pedestrian"})
+    assert model.config.decoder_kind == "displacement" and model.info.kind == "pedestrian"
+    batch = _batch(speed_mps=1.3, spread_m=8.0)
+    assert torch.isfinite(model.training_loss(batch)["loss"])
+    assert model.predict(batch, 2).shape == (3, 5, 2, 6, 3)
+
+
+def test_bad_config_and_extra() -> None:
+    with pytest.raises(UserError, match="decoder: unknown key"):
+        SocialWaGDAT.from_config({"decoder": {"hiden": 3}}, EXTRA)
+    with pytest.raises(UserError, match="variant"):
+        SocialWaGDAT.from_config({"variant": "X"}, EXTRA)
+    with pytest.raises(UserError, match="substeps"):
+        SocialWaGDAT.from_config({"decoder": {"substeps": 0}}, EXTRA)
+    with pytest.raises(KeyError, match="dt"):
+        SocialWaGDAT.from_config({}, {"history_steps": 4, "horizon_steps": 6})
+    cfg = ModelConfig.pedestrians()
+    assert ModelConfig.from_dict(cfg.to_dict()) == cfg

@@ -1,0 +1,409 @@
+"""Tests of ``wagdat.train`` and ``wagdat train``: config validation, a full run, resume, DDP, bad input.
+
+A tiny fake model (``fake-linear``, registered here) and a tiny synthetic dataset folder written with the data
+side's ``build_dataset`` keep every run to a second or two.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import socket
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+from torch import Tensor, nn
+
+from wagdat.checkpoint import load_predictor, read_checkpoint
+from wagdat.cli import main as cli_main
+from wagdat.data.batch import SceneBatch
+from wagdat.data.build import build_dataset
+from wagdat.data.scenes import SceneSet, WindowSpec
+from wagdat.data.splits import SplitSpec
+from wagdat.data.tracks import Tracks
+from wagdat.errors import UserError
+from wagdat.layout import HEADING, XY, AgentKind
+from wagdat.predictor import PredictorInfo
+from wagdat.registry import register_model
+from wagdat.train import TrainConfig, min_ade_fde_sums, train
+
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "wagdat" / "configs"
+
+
+# --- fakes ------------------------------------------------------------------------------------------------------
+
+
+@register_model("fake-linear")
+class FakeLinear(nn.Module):
+    """Constant-velocity extrapolation plus a learned per-step offset and a learned noise scale.
+
+    Options: ``learn`` (False: the loss has no gradient, so parameters never move), ``use_context`` (adds the
+    mean of the context patches to the offset, so the context pipeline is exercised).
+    """
+
+    def __init__(self, dt: float, history_steps: int, horizon_steps: int, learn: bool, use_context: bool) -> None:
+        super().__init__()
+        self.dt, self.learn, self.use_context = dt, learn, use_context
+        self.offset = nn.Parameter(torch.zeros(horizon_steps, 2))
+        self.log_noise = nn.Parameter(torch.tensor(0.0))
+        self.ctx_weight = nn.Parameter(torch.zeros(2))
+        self.info = PredictorInfo("fake-linear", "vehicle", dt, history_steps, horizon_steps, use_context)
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any], extra: dict[str, Any]) -> FakeLinear:
+        unknown = set(config) - {"learn", "use_context"}
+        if unknown:
+            raise ValueError(f"unknown options {sorted(unknown)}")
+        return cls(
+            extra["dt"],
+            extra["history_steps"],
+            extra["horizon_steps"],
+            bool(config.get("learn", True)),
+            bool(config.get("use_context", False)),
+        )
+
+    def config_dict(self) -> dict[str, Any]:
+        return {"learn": self.learn, "use_context": self.use_context}
+
+    def extra_state(self) -> dict[str, Any]:
+        return {"dt": self.dt, "history_steps": self.info.history_steps, "horizon_steps": self.info.horizon_steps}
+
+    def _mean(self, batch: SceneBatch, steps: int) -> Tensor:
+        last = batch.history[:, :, -1]  # [B, N, 4]
+        vel = torch.stack([torch.cos(last[..., HEADING]), torch.sin(last[..., HEADING])], -1) * last[..., 3:4]
+        t = torch.arange(1, steps + 1, dtype=last.dtype) * self.dt  # [T]
+        mean = last[:, :, None, XY] + vel[:, :, None] * t[:, None] + self.offset[:steps]  # [B, N, T, 2]
+        if self.use_context and batch.context_history is not None:
+            ctx = batch.context_history.mean(dim=(2, 3, 4, 5))  # [B, N]
+            mean = mean + ctx[..., None, None] * self.ctx_weight
+        return mean
+
+    def training_loss(self, batch: SceneBatch) -> dict[str, Tensor]:
+        steps = batch.future.shape[2]
+        mean = self._mean(batch, steps)
+        mask = (batch.future_mask & batch.agent_mask[:, :, None]).float()
+        l2 = (((mean - batch.future[..., XY]) ** 2).sum(-1) * mask).sum() / mask.sum().clamp(min=1)
+        noise = (self.log_noise - 0.0) ** 2
+        loss = l2 + noise if self.learn else (l2 + noise).detach() + 0.0 * self.log_noise
+        return {"loss": loss, "l2": l2.detach(), "noise": noise.detach()}
+
+    def predict(
+        self,
+        batch: SceneBatch,
+        num_samples: int,
+        *,
+        horizon_steps: int | None = None,
+        generator: torch.Generator | None = None,
+        mode: str = "sample",
+    ) -> Tensor:
+        steps = horizon_steps or self.info.horizon_steps
+        mean = self._mean(batch, steps)  # [B, N, T, 2]
+        b, n = mean.shape[:2]
+        if mode == "mean":
+            xy = mean[:, :, None].expand(b, n, num_samples, steps, 2)
+        else:
+            z = torch.randn(b, n, num_samples, steps, 2, generator=generator)
+            xy = mean[:, :, None] + z * self.log_noise.exp()
+        d = torch.diff(xy, dim=3, prepend=batch.history[:, :, None, -1:, XY].expand(b, n, num_samples, 1, 2))
+        heading = torch.atan2(d[..., 1], d[..., 0])
+        out = torch.cat([xy, heading[..., None]], -1)
+        return out * batch.agent_mask[:, :, None, None, None]
+
+
+def synthetic_tracks(source: str, seed: int, duration_s: float = 120.0, dt: float = 0.5) -> Tracks:
+    """Vehicles on gentle arcs (constant speed and yaw rate), a new one every 2 s, each living 16 s."""
+    rng = np.random.default_rng(seed)
+    rows: dict[str, list] = {k: [] for k in ("frame", "agent", "x", "y", "heading", "speed")}
+    frames_total = int(duration_s / dt)
+    life = int(16 / dt)
+    agents = list(range(0, frames_total - 4, int(2 / dt)))
+    for a, start in enumerate(agents):
+        x, y = rng.uniform(-30, 30, size=2)
+        psi = rng.uniform(-math.pi, math.pi)
+        v = rng.uniform(4.0, 10.0)
+        omega = rng.uniform(-0.15, 0.15)
+        for f in range(start, min(start + life, frames_total)):
+            rows["frame"].append(f)
+            rows["agent"].append(a)
+            rows["x"].append(x)
+            rows["y"].append(y)
+            rows["heading"].append(math.atan2(math.sin(psi), math.cos(psi)))
+            rows["speed"].append(v)
+            x, y, psi = x + v * math.cos(psi) * dt, y + v * math.sin(psi) * dt, psi + omega * dt
+    m = len(rows["frame"])
+    a_count = len(agents)
+    return Tracks(
+        frame=np.asarray(rows["frame"], np.int64),
+        agent=np.asarray(rows["agent"], np.int64),
+        x=np.asarray(rows["x"]),
+        y=np.asarray(rows["y"]),
+        heading=np.asarray(rows["heading"]),
+        speed=np.asarray(rows["speed"]),
+        lane=np.full(m, -1, np.int32),
+        agent_name=np.asarray([f"{source}_{i:03d}" for i in range(a_count)]),
+        kind=np.full(a_count, int(AgentKind.VEHICLE), np.int8),
+        length=np.full(a_count, 4.5),
+        width=np.full(a_count, 1.8),
+        vclass=np.asarray(["passenger"] * a_count),
+        lane_names=np.asarray([], dtype=str),
+        dt=dt,
+        source=source,
+        meta={"seed": seed},
+    )
+
+
+def make_dataset(out: Path, networks: tuple[str, ...] = ("roundabout", "intersection")) -> Path:
+    """A tiny dataset folder: 120 s per network, 10 s split blocks (7 train / 1 val / 2 test)."""
+    tracks = [synthetic_tracks(name, seed=i) for i, name in enumerate(networks)]
+    build_dataset(tracks, out, WindowSpec.vehicles(), SplitSpec(block_s=10.0), progress=False)
+    return out
+
+
+def write_config(
+    path: Path, model: str = "fake-linear", train: str = "", model_extra: str = "", data: str = ""
+) -> Path:
+    path.write_text(
+        f'[model]\nname = "{model}"\n{model_extra}\n'
+        f"[train]\nepochs = 2\nbatch_size = 8\nthreads = 1\nval_k = 5\n{train}\n"
+        f"[data]\n{data}\n"
+    )
+    return path
+
+
+def run_cli(args: list[str]) -> int:
+    """Run ``wagdat ARGS``; returns the exit status."""
+    try:
+        cli_main(args)
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return 0
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return make_dataset(tmp_path_factory.mktemp("data") / "ds")
+
+
+# --- config -----------------------------------------------------------------------------------------------------
+
+
+def test_config_round_trip_and_overrides(tmp_path: Path) -> None:
+    cfg = TrainConfig.from_toml(write_config(tmp_path / "c.toml", model_extra="learn = false"))
+    assert cfg.model.name == "fake-linear" and cfg.model.options == {"learn": False}
+    assert (cfg.train.epochs, cfg.train.batch_size, cfg.train.val_k, cfg.train.lr) == (2, 8, 5, 1e-3)
+    assert TrainConfig.from_dict(cfg.to_dict()) == cfg
+    assert cfg.replace_train(epochs=7, seed=None).train.epochs == 7
+    with pytest.raises(UserError, match="epochs"):
+        cfg.replace_train(epochs=0)
+
+
+@pytest.mark.parametrize(
+    ("body", "needle"),
+    [
+        ('[model]\nname = "x"\n[trian]\n', "unknown section"),
+        ('[model]\nname = "x"\n[train]\nlearning_rate = 0.1\n', "learning_rate"),
+        ('[model]\nname = "x"\n[train]\nlr = -1.0\n', "lr: must be > 0"),
+        ('[model]\nname = "x"\n[train]\nbatch_size = "big"\n', "batch_size must be int"),
+        ('[model]\nname = "x"\n[train]\ncontext_dropout = 1.5\n', "context_dropout"),
+        ('[model]\nname = "x"\n[data]\ncontext = "maybe"\n', "context"),
+        ("[train]\nlr = 0.1\n", "missing [model]"),
+        ("[model]\nhidden = 3\n", "needs a 'name'"),
+        ("[model\nname=", "not valid TOML"),
+    ],
+)
+def test_config_errors_name_file_and_key(tmp_path: Path, body: str, needle: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(body)
+    with pytest.raises(UserError) as err:
+        TrainConfig.from_toml(path)
+    assert str(path) in str(err.value) and needle in str(err.value)
+
+
+def test_shipped_configs_parse_and_name_registered_models() -> None:
+    from wagdat.registry import registered_models
+
+    names = sorted(p.name for p in CONFIG_DIR.glob("*.toml"))
+    expected = {
+        "vehicles.toml",
+        "vehicles_T.toml",
+        "vehicles_TC.toml",
+        "vehicles_TC_noatt.toml",
+        "mm_mlp.toml",
+        "p_lstm.toml",
+        "s_lstm.toml",
+        "s_gan.toml",
+        "pedestrians.toml",
+    }
+    assert expected <= set(names)
+    known = registered_models()
+    for name in names:
+        cfg = TrainConfig.from_toml(CONFIG_DIR / name)
+        assert cfg.model.name in known, f"{name}: {cfg.model.name} not registered (known {known})"
+
+
+# --- the metric -------------------------------------------------------------------------------------------------
+
+
+def test_min_ade_fde_sums_by_hand() -> None:
+    # one scene, agent 0 real with 2 valid steps of 3, agent 1 padding; K = 2 samples.
+    future = torch.tensor([[[[1.0, 0.0], [2.0, 0.0], [9.0, 9.0]], [[0.0, 0.0]] * 3]])  # [1, 2, 3, 2]
+    mask = torch.tensor([[[True, True, False], [False, False, False]]])
+    samples = torch.zeros(1, 2, 2, 3, 3)
+    samples[0, 0, 0, :, 0] = torch.tensor([1.0, 2.0, 3.0]) + torch.tensor([0.0, 1.0, 0.0])  # errors 0, 1
+    samples[0, 0, 1, :, 1] = 3.0  # errors sqrt(10), sqrt(13)
+    sums = min_ade_fde_sums(samples, future, mask, torch.tensor([[True, False]]))
+    assert sums.tolist() == pytest.approx([0.5, 1.0, 1.0])
+
+
+# --- end to end -------------------------------------------------------------------------------------------------
+
+
+def test_train_writes_checkpoints_and_resume_continues(dataset: Path, tmp_path: Path) -> None:
+    cfg = write_config(tmp_path / "c.toml", train="lr = 0.05")
+    out = tmp_path / "run"
+    assert run_cli(["train", "--dataset", str(dataset), "--config", str(cfg), "--out", str(out)]) == 0
+    for name in ("best.pt", "last.pt", "train_state.pt", "history.json", "loss.png"):
+        assert (out / name).is_file(), name
+    history = json.loads((out / "history.json").read_text())
+    assert [e["epoch"] for e in history["epochs"]] == [1, 2]
+    assert all(math.isfinite(e["val"]["minADE_5"]) and e["val"]["val_agents"] > 0 for e in history["epochs"])
+    payload, _ = read_checkpoint(out / "last.pt")
+    meta = payload["meta"]
+    assert meta["epochs"] == 2 and meta["dataset"] == str(dataset.resolve())
+    assert meta["samples_per_s"] > 0 and meta["config"]["model"]["name"] == "fake-linear"
+    assert meta["best"]["epoch"] in (1, 2)
+    # train_state loads with weights_only (the shipped contract) and holds the optimizer state.
+    state = torch.load(out / "train_state.pt", weights_only=True)
+    assert state["epoch"] == 2 and state["optimizer"]["state"]
+    # the checkpoint predicts.
+    model = load_predictor(out / "best.pt")
+    from wagdat.data.dataset import Collator, SceneDataset
+    from wagdat.data.scenes import SceneSet as _SS
+
+    ds = SceneDataset(_SS.load(dataset / "test.npz"))
+    batch = Collator()([ds[0], ds[1]])
+    samples = model.predict(batch.without_future(), 3)
+    assert samples.shape == (2, batch.num_agents, 3, 10, 3) and torch.isfinite(samples).all()
+
+    before = torch.load(out / "last.pt", weights_only=True)["state_dict"]["offset"].clone()
+    assert run_cli(["train", "--dataset", str(dataset), "--out", str(out), "--resume", "--epochs", "3"]) == 0
+    history = json.loads((out / "history.json").read_text())
+    assert [e["epoch"] for e in history["epochs"]] == [1, 2, 3]
+    after = torch.load(out / "last.pt", weights_only=True)
+    assert after["meta"]["epochs"] == 3 and not torch.equal(after["state_dict"]["offset"], before)
+
+
+def test_early_stopping_and_time_budget(dataset: Path, tmp_path: Path) -> None:
+    frozen = TrainConfig.from_toml(write_config(tmp_path / "c.toml", model_extra="learn = false", train="patience = 1"))
+    result = train(dataset, frozen.replace_train(epochs=5), tmp_path / "a", device="cpu")
+    assert result.stopped_because == "early stopping" and result.epochs_done == 2
+    assert result.best["epoch"] == 1
+
+    budget = TrainConfig.from_toml(write_config(tmp_path / "d.toml", train="max_train_minutes = 1e-6"))
+    result = train(dataset, budget.replace_train(epochs=5), tmp_path / "b", device="cpu")
+    assert result.stopped_because.startswith("time budget") and result.epochs_done == 1
+    assert (tmp_path / "b" / "best.pt").is_file()
+
+
+def test_context_pipeline_trains(dataset: Path, tmp_path: Path) -> None:
+    cfg = TrainConfig.from_toml(
+        write_config(
+            tmp_path / "c.toml",
+            model_extra="use_context = true",
+            train="context_dropout = 0.5\nlr = 0.05",
+            data="patch_size = 4",
+        )
+    ).replace_train(epochs=1)
+    result = train(dataset, cfg, tmp_path / "run", device="cpu")
+    assert result.model.ctx_weight.abs().sum() > 0  # gradients reached the context path
+    payload, _ = read_checkpoint(tmp_path / "run" / "best.pt")
+    assert payload["meta"]["config"]["data"]["patch_size"] == 4
+
+
+# --- bad input --------------------------------------------------------------------------------------------------
+
+
+def test_bad_inputs_fail_cleanly(dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    good = write_config(tmp_path / "good.toml")
+    out = tmp_path / "out"
+
+    def fails(args: list[str], *needles: str) -> None:
+        assert run_cli(["train", *args, "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1, err
+        for needle in needles:
+            assert needle in err, err
+        assert not out.exists(), "a failed run left files behind"
+
+    fails(["--dataset", str(tmp_path / "nope"), "--config", str(good)], "nope", "not found")
+    fails(["--dataset", str(dataset), "--config", str(tmp_path / "missing.toml")], "missing.toml")
+    bad_key = tmp_path / "bad.toml"
+    bad_key.write_text('[model]\nname = "fake-linear"\n[train]\nepoch = 3\n')
+    fails(["--dataset", str(dataset), "--config", str(bad_key)], "bad.toml", "epoch")
+    fails(["--dataset", str(dataset), "--config", str(write_config(tmp_path / "u.toml", model="no-such"))], "no-such")
+    bad_opt = write_config(tmp_path / "o.toml", model_extra="wings = 2")
+    fails(["--dataset", str(dataset), "--config", str(bad_opt)], "o.toml", "wings")
+    fails(["--dataset", str(dataset), "--resume"], "train_state.pt")
+
+    empty = tmp_path / "empty_ds"
+    make_dataset(empty, networks=("roundabout",))
+    SceneSet.empty(WindowSpec.vehicles()).save(empty / "val.npz")
+    fails(["--dataset", str(empty), "--config", str(good)], "val")
+
+
+# --- distributed ------------------------------------------------------------------------------------------------
+
+
+def _ddp_worker(rank: int, world: int, port: int, dataset: str, config: str, out: str, result_dir: str) -> None:
+    os.environ.update(
+        MASTER_ADDR="127.0.0.1",
+        MASTER_PORT=str(port),
+        RANK=str(rank),
+        WORLD_SIZE=str(world),
+        LOCAL_RANK=str(rank),
+        LOCAL_WORLD_SIZE=str(world),
+    )
+    cfg = TrainConfig.from_toml(config)
+    result = train(dataset, cfg, out, device="cpu")
+    state = {k: v.detach().clone() for k, v in result.model.state_dict().items()}
+    torch.save({"state": state, "history": len(result.history)}, Path(result_dir) / f"rank{rank}.pt")
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@pytest.mark.slow
+def test_ddp_two_processes_keep_replicas_in_sync(dataset: Path, tmp_path: Path) -> None:
+    import torch.multiprocessing as mp
+
+    cfg = write_config(tmp_path / "c.toml", train="lr = 0.05\nmax_train_scenes = 24")
+    out, res = tmp_path / "run", tmp_path / "res"
+    res.mkdir()
+    mp.spawn(_ddp_worker, args=(2, _free_port(), str(dataset), str(cfg), str(out), str(res)), nprocs=2, join=True)
+    r0 = torch.load(res / "rank0.pt", weights_only=True)
+    r1 = torch.load(res / "rank1.pt", weights_only=True)
+    assert r0["history"] == r1["history"] == 2
+    for name, value in r0["state"].items():
+        assert torch.equal(value, r1["state"][name]), name
+    assert r0["state"]["offset"].abs().sum() > 0  # it trained
+    assert (out / "best.pt").is_file() and (out / "history.json").is_file()
+    meta = read_checkpoint(out / "last.pt")[0]["meta"]
+    assert meta["world_size"] == 2
+
+
+@pytest.mark.slow
+def test_real_model_trains_from_the_shipped_config(dataset: Path, tmp_path: Path) -> None:
+    """The shipped default config builds the real Social-WaGDAT and trains it a few scenes end to end."""
+    shipped = TrainConfig.from_toml(CONFIG_DIR / "vehicles.toml")
+    cfg = shipped.replace_train(epochs=1, batch_size=4, max_train_scenes=8, val_max_scenes=4, val_k=3, threads=1)
+    result = train(dataset, cfg, tmp_path / "run", device="cpu")
+    assert result.epochs_done == 1 and math.isfinite(result.best["minADE_3"])
+    model = load_predictor(tmp_path / "run" / "best.pt")
+    assert model.info.name == "wagdat" and model.info.uses_context

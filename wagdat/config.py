@@ -1,0 +1,371 @@
+"""Configuration of the Social-WaGDAT model: frozen dataclasses, validated in ``__post_init__``.
+
+``ModelConfig`` groups one dataclass per part of the model (features, graph, latent, decoder, loss). Files only
+serialise it: ``ModelConfig.from_dict`` reads the ``[model]`` section of a training config (nested tables
+``[model.features]``, ``[model.graph]``... or nothing at all) on top of a preset, ``ModelConfig.to_dict`` writes
+the fully resolved config back (what checkpoints store).
+
+Variants (``ModelConfig.variant``), as in the paper's ablation:
+
+- ``"T"``: trajectories only (no context patches), displacement decoder;
+- ``"T+C"``: with context patches, displacement decoder;
+- ``"T+C-noatt"``: ``T+C`` with equal coefficients in both attention layers ("T+C w/o attention");
+- ``"T+C+K"``: the full model: context and the kinematic bicycle decoder (default for vehicles).
+
+Presets: ``ModelConfig.vehicles()`` (shipped default: T+C+K with the variety loss, our addition),
+``ModelConfig.paper()`` (T+C+K, the paper's loss: no variety term), ``ModelConfig.pedestrians()`` (T+C with the
+displacement decoder and pedestrian scales).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Literal
+
+from wagdat.errors import UserError
+
+Variant = Literal["T", "T+C", "T+C-noatt", "T+C+K"]
+VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K")
+
+
+def _positive(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+
+
+def _non_negative(name: str, value: float) -> None:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+        raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+
+
+def _choice(name: str, value: str, choices: tuple[str, ...]) -> None:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class FeatureConfig:
+    """State MLP, Relation MLP and Context CNN.
+
+    Attributes:
+        state_hidden: hidden width of the 3-layer State MLP (paper: 64).
+        state_layers: layers of the State MLP (paper: 3).
+        relation_hidden: hidden width of the 3-layer Relation MLP (paper: 64).
+        relation_layers: layers of the Relation MLP (paper: 3).
+        edge_dim: edge attribute size (paper: 16).
+        relation_coords: ``"cartesian"`` (dx, dy in i's frame) or ``"polar"`` (distance, bearing as cos/sin).
+        context_channels: output channels of the 5 conv layers; small, because the CNN runs over every valid
+            (agent, step) patch and dominates the cost otherwise.
+        context_strides: stride of each conv layer (16 -> 8 -> 4 -> 2 cells with the default: measured 35 % cheaper
+            forward+backward than (2, 1, 2, 1, 1) on this CPU, where small convolutions cost per output pixel).
+        context_kernel: conv kernel side (paper: 5, zero padding keeps the size before striding).
+        context_dim: context feature size concatenated to the state feature before the node projection.
+        position_scale_m: metres that map to 1.0 at the network's input (and output, for displacements).
+        speed_scale_mps: m/s that map to 1.0 at the network's input.
+    """
+
+    state_hidden: int = 64
+    state_layers: int = 3
+    relation_hidden: int = 64
+    relation_layers: int = 3
+    edge_dim: int = 16
+    relation_coords: Literal["cartesian", "polar"] = "cartesian"
+    context_channels: tuple[int, ...] = (8, 16, 16, 16, 16)
+    context_strides: tuple[int, ...] = (2, 2, 2, 1, 1)
+    context_kernel: int = 5
+    context_dim: int = 32
+    position_scale_m: float = 10.0
+    speed_scale_mps: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name in ("state_hidden", "state_layers", "relation_hidden", "relation_layers", "edge_dim", "context_dim"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"features.{name} must be a positive integer, got {v!r}")
+        _choice("features.relation_coords", self.relation_coords, ("cartesian", "polar"))
+        object.__setattr__(self, "context_channels", tuple(self.context_channels))
+        object.__setattr__(self, "context_strides", tuple(self.context_strides))
+        if len(self.context_channels) != len(self.context_strides) or not self.context_channels:
+            raise ValueError("features.context_channels and features.context_strides must have the same length >= 1")
+        if any(not isinstance(c, int) or c < 1 for c in self.context_channels):
+            raise ValueError(f"features.context_channels must be positive integers, got {self.context_channels}")
+        if any(s not in (1, 2) for s in self.context_strides):
+            raise ValueError(f"features.context_strides must be 1 or 2, got {self.context_strides}")
+        if self.context_kernel < 1 or self.context_kernel % 2 == 0:
+            raise ValueError(f"features.context_kernel must be a positive odd integer, got {self.context_kernel}")
+        _positive("features.position_scale_m", self.position_scale_m)
+        _positive("features.speed_scale_mps", self.speed_scale_mps)
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    """History/future graphs, GDAT topological attention and temporal attention.
+
+    Attributes:
+        node_dim: node attribute size (paper: 64).
+        edge_threshold_m: pairs farther apart than this (metres, at the same step) get no edge.
+        gdat_heads: heads of the topological attention, concatenated (each gives ``node_dim / heads``).
+        gdat_rounds: K, rounds of message passing (separate weights per round, shared across steps).
+        gdat_residual: ``v' = LayerNorm(v + message)`` instead of ``v' = message`` (our deviation: it keeps
+            the node's own state when it has no neighbour and trains faster).
+        temporal_heads: heads of the temporal attention.
+        temporal_merge: ``"mean"`` (average the heads' pooled vectors) or ``"concat"``.
+        negative_slope: LeakyReLU slope used as ``f_act`` everywhere.
+    """
+
+    node_dim: int = 64
+    edge_threshold_m: float = 30.0
+    gdat_heads: int = 4
+    gdat_rounds: int = 2
+    gdat_residual: bool = True
+    temporal_heads: int = 2
+    temporal_merge: Literal["mean", "concat"] = "mean"
+    negative_slope: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("node_dim", "gdat_heads", "gdat_rounds", "temporal_heads"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"graph.{name} must be a positive integer, got {v!r}")
+        if self.node_dim % self.gdat_heads:
+            raise ValueError(f"graph.node_dim ({self.node_dim}) must be divisible by gdat_heads ({self.gdat_heads})")
+        _positive("graph.edge_threshold_m", self.edge_threshold_m)
+        _choice("graph.temporal_merge", self.temporal_merge, ("mean", "concat"))
+        _non_negative("graph.negative_slope", self.negative_slope)
+
+
+@dataclass(frozen=True)
+class LatentConfig:
+    """The CVAE core.
+
+    Attributes:
+        latent_dim: size of z (paper: 32).
+        encoder_hidden: hidden width of the 3-layer posterior MLP (paper: 128).
+        encoder_layers: layers of the posterior (and conditional prior) MLP.
+        prior: ``"standard"`` (N(0, I)) or ``"history"`` (a Gaussian conditioned on the history encoding).
+        mmd_kernel: ``"rbf"`` or ``"imq"`` (inverse multiquadric, as in Wasserstein auto-encoders).
+        mmd_bandwidth: kernel scale ``sigma^2`` per latent dimension (the kernel uses ``2 * dim * sigma^2``).
+    """
+
+    latent_dim: int = 32
+    encoder_hidden: int = 128
+    encoder_layers: int = 3
+    prior: Literal["standard", "history"] = "history"
+    mmd_kernel: Literal["rbf", "imq"] = "imq"
+    mmd_bandwidth: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("latent_dim", "encoder_hidden", "encoder_layers"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ValueError(f"latent.{name} must be a positive integer, got {v!r}")
+        _choice("latent.prior", self.prior, ("standard", "history"))
+        _choice("latent.mmd_kernel", self.mmd_kernel, ("rbf", "imq"))
+        _positive("latent.mmd_bandwidth", self.mmd_bandwidth)
+
+
+@dataclass(frozen=True)
+class DecoderConfig:
+    """GRU decoder, saturation and the kinematic bicycle cell.
+
+    Attributes:
+        hidden: GRU hidden size (paper: 128).
+        input_every_step: feed ``[v_h || z]`` at every step (``False``: first step only, then zeros, per paper).
+        max_accel_mps2: saturation bound of the acceleration, m/s^2.
+        max_decel_mps2: saturation bound of the braking deceleration (positive number), m/s^2.
+        max_steer_rate_rps: saturation bound of the steering-angle rate, rad/s.
+        max_steer_rad: bound of the steering angle state, rad.
+        substeps: integration sub-steps of the bicycle cell per prediction step.
+        default_rear_axle_m: l_r (= l_f) when the vehicle length is unknown, metres.
+        axle_length_fraction: l_r = l_f = this fraction of the vehicle length (wheelbase = 2x).
+        displacement_cv_residual: the displacement decoder predicts the residual on top of the constant-velocity
+            displacement (our addition: it starts training from a sane prior).
+        heading_min_step_m: the displacement decoder keeps the previous heading when a step moves less than this
+            (metres), because the direction of a tiny displacement is noise.
+    """
+
+    hidden: int = 128
+    input_every_step: bool = False
+    max_accel_mps2: float = 4.0
+    max_decel_mps2: float = 8.0
+    max_steer_rate_rps: float = 1.0
+    max_steer_rad: float = 0.6
+    substeps: int = 2
+    default_rear_axle_m: float = 1.35
+    axle_length_fraction: float = 0.3
+    displacement_cv_residual: bool = True
+    heading_min_step_m: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.hidden, int) or self.hidden < 1:
+            raise ValueError(f"decoder.hidden must be a positive integer, got {self.hidden!r}")
+        if not isinstance(self.substeps, int) or self.substeps < 1:
+            raise ValueError(f"decoder.substeps must be a positive integer, got {self.substeps!r}")
+        for name in (
+            "max_accel_mps2",
+            "max_decel_mps2",
+            "max_steer_rate_rps",
+            "default_rear_axle_m",
+            "axle_length_fraction",
+        ):
+            _positive(f"decoder.{name}", getattr(self, name))
+        _positive("decoder.max_steer_rad", self.max_steer_rad)
+        if self.max_steer_rad >= math.pi / 2:
+            raise ValueError(f"decoder.max_steer_rad must be below pi/2, got {self.max_steer_rad}")
+        _non_negative("decoder.heading_min_step_m", self.heading_min_step_m)
+
+
+@dataclass(frozen=True)
+class LossConfig:
+    """``loss = gamma * L2 + alpha * KL + beta * MMD + variety_weight * variety``.
+
+    Attributes:
+        gamma: weight of the reconstruction L2 (mean squared position error over valid future steps, m^2).
+        alpha: weight of KL(q(z|x,y) || p(z|y)).
+        beta: weight of MMD(q(z|y), p(z|y)) between the batch's posterior and prior samples.
+        variety_weight: weight of the best-of-K (Social-GAN "variety") L2 over prior samples (our addition;
+            0 disables it and skips its decoding cost).
+        variety_samples: K_train, the prior samples drawn for the variety term.
+    """
+
+    gamma: float = 1.0
+    alpha: float = 0.5
+    beta: float = 1.0
+    variety_weight: float = 1.0
+    variety_samples: int = 4
+
+    def __post_init__(self) -> None:
+        for name in ("gamma", "alpha", "beta", "variety_weight"):
+            _non_negative(f"loss.{name}", getattr(self, name))
+        if not isinstance(self.variety_samples, int) or self.variety_samples < 1:
+            raise ValueError(f"loss.variety_samples must be a positive integer, got {self.variety_samples!r}")
+
+
+_SECTIONS: dict[str, type] = {
+    "features": FeatureConfig,
+    "graph": GraphConfig,
+    "latent": LatentConfig,
+    "decoder": DecoderConfig,
+    "loss": LossConfig,
+}
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """The whole Social-WaGDAT configuration.
+
+    Attributes:
+        variant: ``"T"``, ``"T+C"``, ``"T+C-noatt"`` or ``"T+C+K"`` (see the module docstring).
+        features, graph, latent, decoder, loss: the parts' configs.
+    """
+
+    variant: Variant = "T+C+K"
+    features: FeatureConfig = field(default_factory=FeatureConfig)
+    graph: GraphConfig = field(default_factory=GraphConfig)
+    latent: LatentConfig = field(default_factory=LatentConfig)
+    decoder: DecoderConfig = field(default_factory=DecoderConfig)
+    loss: LossConfig = field(default_factory=LossConfig)
+
+    def __post_init__(self) -> None:
+        _choice("variant", self.variant, VARIANTS)
+        for name, cls in _SECTIONS.items():
+            if not isinstance(getattr(self, name), cls):
+                raise ValueError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+
+    # Derived switches: the variant is the single source of truth.
+    @property
+    def uses_context(self) -> bool:
+        """Whether the model reads context patches (every variant but ``T``)."""
+        return self.variant != "T"
+
+    @property
+    def uses_attention(self) -> bool:
+        """``False`` for ``T+C-noatt``: equal coefficients in both attention layers."""
+        return self.variant != "T+C-noatt"
+
+    @property
+    def decoder_kind(self) -> Literal["bicycle", "displacement"]:
+        """``"bicycle"`` for ``T+C+K``, ``"displacement"`` otherwise."""
+        return "bicycle" if self.variant == "T+C+K" else "displacement"
+
+    # Presets.
+    @classmethod
+    def vehicles(cls, variant: Variant = "T+C+K") -> ModelConfig:
+        """The shipped default for vehicles: the paper's model plus the variety loss."""
+        return cls(variant=variant)
+
+    @classmethod
+    def paper(cls, variant: Variant = "T+C+K") -> ModelConfig:
+        """The paper's configuration: no variety term, standard normal prior."""
+        return cls(
+            variant=variant,
+            latent=LatentConfig(prior="standard"),
+            loss=LossConfig(variety_weight=0.0),
+        )
+
+    @classmethod
+    def pedestrians(cls, variant: Variant = "T+C") -> ModelConfig:
+        """Pedestrians: displacement decoder, metre-scale inputs, a 5 m interaction radius."""
+        if variant == "T+C+K":
+            raise ValueError("the bicycle decoder (T+C+K) is for vehicles; pedestrians use T, T+C or T+C-noatt")
+        return cls(
+            variant=variant,
+            features=FeatureConfig(position_scale_m=2.0, speed_scale_mps=2.0),
+            graph=GraphConfig(edge_threshold_m=5.0),
+        )
+
+    @classmethod
+    def preset(cls, name: str, variant: Variant | None = None) -> ModelConfig:
+        """A preset by name: ``vehicles``, ``paper`` or ``pedestrians``."""
+        presets = {"vehicles": cls.vehicles, "paper": cls.paper, "pedestrians": cls.pedestrians}
+        if name not in presets:
+            raise ValueError(f"preset must be one of {', '.join(map(repr, presets))}, got {name!r}")
+        return presets[name]() if variant is None else presets[name](variant)
+
+    # Serialisation.
+    def to_dict(self) -> dict[str, Any]:
+        """The fully resolved config as a JSON/TOML-friendly dict (tuples become lists)."""
+        out: dict[str, Any] = {"variant": self.variant}
+        for name in _SECTIONS:
+            section = dataclasses.asdict(getattr(self, name))
+            out[name] = {k: list(v) if isinstance(v, tuple) else v for k, v in section.items()}
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], *, default_preset: str = "vehicles") -> ModelConfig:
+        """Build from a (partial) dict on top of a preset.
+
+        Keys: ``preset`` (``vehicles``/``paper``/``pedestrians``, default ``default_preset``), ``variant``, the
+        section tables ``features``, ``graph``, ``latent``, ``decoder``, ``loss`` (each partial), and ``name``
+        (the registry name, ignored here).
+
+        Raises:
+            UserError: unknown keys or bad values, naming the key (``model.decoder.substeps: ...``).
+        """
+        data = dict(data)
+        data.pop("name", None)
+        preset = data.pop("preset", default_preset)
+        known = {"variant", *_SECTIONS}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise UserError(f"model: unknown key(s) {', '.join(unknown)} (known: preset, {', '.join(sorted(known))})")
+        try:
+            variant = data.get("variant")
+            base = cls.preset(str(preset), variant) if variant is not None else cls.preset(str(preset))
+            updates: dict[str, Any] = {}
+            for name, section_cls in _SECTIONS.items():
+                if name not in data:
+                    continue
+                values = data[name]
+                if not isinstance(values, dict):
+                    raise ValueError(f"{name} must be a table of options, got {type(values).__name__}")
+                names = {f.name for f in fields(section_cls)}
+                bad = sorted(set(values) - names)
+                if bad:
+                    raise ValueError(f"{name}: unknown key(s) {', '.join(bad)} (known: {', '.join(sorted(names))})")
+                updates[name] = replace(getattr(base, name), **values)
+            return replace(base, **updates)
+        except (ValueError, TypeError) as exc:
+            raise UserError(f"model config: {exc}") from None

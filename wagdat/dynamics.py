@@ -1,0 +1,174 @@
+"""The kinematic bicycle model, written as its equations.
+
+State ``(x, y, psi, v, delta)``: centre position (metres), heading psi (radians, counter-clockwise from +x),
+speed v (m/s) and steering angle delta (radians). Controls ``layout.CONTROL_FIELDS``: acceleration a (m/s^2) and
+steering rate delta_dot (rad/s). Continuous-time equations, with l_f / l_r the distances from the centre to the
+front / rear axle::
+
+    beta     = atan(l_r / (l_f + l_r) * tan(delta))     slip angle of the centre's velocity
+    x'       = v cos(psi + beta)
+    y'       = v sin(psi + beta)
+    psi'     = (v / l_r) sin(beta)
+    v'       = a
+    delta'   = delta_dot,   |delta| <= delta_max (clipped)
+
+``bicycle_step`` integrates them over one sub-step ``h`` with the controls held constant: speed and steering
+angle are linear in time, so their midpoints are exact; the position follows the exact arc of the mid-step
+turn (chord length ``v_mid h sinc(dpsi / 2)`` along ``psi_mid + beta``). The scheme is exact for a constant
+acceleration on a straight line and for a constant speed with a constant steering angle (a circle of radius
+``l_r / sin(beta)``), and second-order accurate otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from wagdat.layout import ACCEL, STEER_RATE
+
+# Below this speed the heading change over a step is not observable from the motion (a stationary vehicle's
+# heading jitters in the data), so the initial steering angle estimated from the history is set to zero.
+_SPEED_LIMIT = 0.6  # m/s
+
+
+@dataclass(frozen=True)
+class BicycleState:
+    """The bicycle state; every field has the same shape ``[...]``.
+
+    Attributes:
+        x, y: centre position, metres.
+        psi: heading, radians (wrapped to (-pi, pi]).
+        v: speed, m/s (>= 0).
+        delta: steering angle, radians.
+    """
+
+    x: Tensor
+    y: Tensor
+    psi: Tensor
+    v: Tensor
+    delta: Tensor
+
+
+def wrap_angle(angle: Tensor) -> Tensor:
+    """Wrap radians to (-pi, pi]."""
+    return angle - 2 * math.pi * torch.ceil((angle - math.pi) / (2 * math.pi))
+
+
+def slip_angle(delta: Tensor, l_f: Tensor, l_r: Tensor) -> Tensor:
+    """``beta = atan(l_r / (l_f + l_r) * tan(delta))``; all ``[...]``, radians and metres."""
+    return torch.atan(l_r / (l_f + l_r) * torch.tan(delta))
+
+
+def bicycle_step(
+    state: BicycleState,
+    control: Tensor,
+    h: float,
+    l_f: Tensor,
+    l_r: Tensor,
+    max_steer: float,
+) -> BicycleState:
+    """Advance the bicycle by ``h`` seconds under constant controls.
+
+    Args:
+        state: fields ``[...]``.
+        control: ``[..., 2]`` (``layout.CONTROL_FIELDS``: acceleration m/s^2, steering rate rad/s).
+        h: sub-step, seconds.
+        l_f, l_r: ``[...]`` metres.
+        max_steer: bound of |delta|, radians.
+
+    Returns:
+        The state after ``h``.
+    """
+    a, delta_dot = control[..., ACCEL], control[..., STEER_RATE]
+    # delta' = delta_dot, clipped to its bound.
+    delta_new = torch.clamp(state.delta + delta_dot * h, -max_steer, max_steer)
+    # v' = a; the speed is clipped at zero: vehicles here never reverse, and a negative v would drive the model
+    # backwards along its heading instead of stopping.
+    v_new = torch.clamp(state.v + a * h, min=0.0)
+    v_mid = 0.5 * (state.v + v_new)
+    # beta = atan(l_r / (l_f + l_r) tan(delta)), at the mid-step steering angle.
+    beta = slip_angle(0.5 * (state.delta + delta_new), l_f, l_r)
+    # psi' = (v / l_r) sin(beta)
+    dpsi = v_mid / l_r * torch.sin(beta) * h
+    psi_mid = state.psi + 0.5 * dpsi
+    # x' = v cos(psi + beta), y' = v sin(psi + beta): the chord of the arc turned by dpsi.
+    chord = v_mid * h * torch.sinc(dpsi / (2 * math.pi))
+    x_new = state.x + chord * torch.cos(psi_mid + beta)
+    y_new = state.y + chord * torch.sin(psi_mid + beta)
+    return BicycleState(x=x_new, y=y_new, psi=wrap_angle(state.psi + dpsi), v=v_new, delta=delta_new)
+
+
+def rollout_bicycle(
+    initial: BicycleState,
+    controls: Tensor,
+    dt: float,
+    l_f: Tensor,
+    l_r: Tensor,
+    max_steer: float,
+    substeps: int = 1,
+) -> tuple[Tensor, BicycleState]:
+    """Integrate a control sequence, each control held for ``dt`` and split into ``substeps`` sub-steps.
+
+    Args:
+        initial: fields ``[...]`` at t0.
+        controls: ``[..., T, 2]``.
+        dt: seconds per step.
+        l_f, l_r: ``[...]`` metres.
+        max_steer: radians.
+        substeps: integration sub-steps per step.
+
+    Returns:
+        ``(poses [..., T, 3], final_state)``: x, y, psi after each step, and the state after the last one
+        (``rollout_bicycle_states`` gives every step's speed and steering angle).
+    """
+    poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, max_steer, substeps)
+    return poses, states[-1]
+
+
+def rollout_bicycle_states(
+    initial: BicycleState,
+    controls: Tensor,
+    dt: float,
+    l_f: Tensor,
+    l_r: Tensor,
+    max_steer: float,
+    substeps: int = 1,
+) -> tuple[Tensor, list[BicycleState]]:
+    """Like ``rollout_bicycle`` but returns every step's state: ``(poses [..., T, 3], [state_1..state_T])``."""
+    h = dt / substeps
+    state = initial
+    states: list[BicycleState] = []
+    for t in range(controls.shape[-2]):
+        for _ in range(substeps):
+            state = bicycle_step(state, controls[..., t, :], h, l_f, l_r, max_steer)
+        states.append(state)
+    poses = torch.stack([torch.stack([s.x, s.y, s.psi], dim=-1) for s in states], dim=-2)
+    return poses, states
+
+
+def initial_steering(
+    yaw_rate: Tensor, speed: Tensor, l_f: Tensor, l_r: Tensor, max_steer: float, valid: Tensor
+) -> Tensor:
+    """Invert ``psi' = (v / l_r) sin(beta)`` for the steering angle that explains an observed yaw rate.
+
+    Args:
+        yaw_rate: ``[...]`` rad/s (e.g. the last observed heading difference over dt).
+        speed: ``[...]`` m/s.
+        l_f, l_r: ``[...]`` metres.
+        max_steer: radians; the result is clipped to it.
+        valid: ``[...]`` bool, whether the yaw rate was observed; ``False`` gives 0.
+
+    Returns:
+        ``[...]`` steering angle delta, radians (0 where invalid or slower than ``_SPEED_LIMIT``).
+    """
+    moving = valid & (speed > _SPEED_LIMIT)
+    safe_speed = torch.where(moving, speed, torch.ones_like(speed))
+    sin_beta = torch.clamp(yaw_rate * l_r / safe_speed, -0.99, 0.99)
+    beta = torch.asin(sin_beta)
+    # tan(delta) = (l_f + l_r) / l_r * tan(beta)
+    delta = torch.atan((l_f + l_r) / l_r * torch.tan(beta))
+    delta = torch.clamp(delta, -max_steer, max_steer)
+    return torch.where(moving, delta, torch.zeros_like(delta))

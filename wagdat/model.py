@@ -1,0 +1,426 @@
+"""Social-WaGDAT: interaction-aware trajectory prediction via a Wasserstein graph double-attention network.
+
+The data flow of one batch (B scenes, N padded agents, T_h history and T_f future steps)::
+
+    history [B, N, T_h, 4] --FeatureExtractor--> nodes [B, N, T_h, 64], |e_ij|^2 [B*T_h, N, N]
+        --GDATEncoder (K rounds per step, temporal attention)--> v_h [B, N, D]
+    future (training only) --same FeatureExtractor, its own GDATEncoder--> v_f [B, N, D]
+    q(z | x, y) = N(f_enc([v_h || v_f])),  p(z | y) = N(0, I) or N(f_prior(v_h))
+    z --GRU([v_h || z]) -> saturation -> bicycle cell (or displacements)--> poses in each agent's t0 frame
+        --rotate by the t0 heading, shift by the t0 position--> [B, N, K, T_f, 3] world poses
+
+Everything after the graphs runs on the M real agents only (gathered with ``agent_mask``); padding agents
+never reach a loss and come out as zeros.
+
+Deviations from the paper (documented in ``wagdat.config``): a residual connection + LayerNorm around each
+GDAT round, a history-conditioned prior and the best-of-K variety loss in the shipped default (the ``paper``
+preset turns both off), the constant-velocity residual of the displacement decoder, the initial steering angle
+of the bicycle estimated from the last observed yaw rate.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import Any
+
+import torch
+from torch import Tensor, nn
+
+from wagdat.config import ModelConfig
+from wagdat.data.batch import SceneBatch
+from wagdat.dynamics import BicycleState, initial_steering, wrap_angle
+from wagdat.layout import HEADING, POSE_DIM, SPEED, XY
+from wagdat.nn.cvae import GaussianHead, kl_diag_gaussians, mmd, reparameterize
+from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
+from wagdat.nn.features import FeatureExtractor, rotate
+from wagdat.nn.gdat import GDATEncoder
+from wagdat.predictor import PredictorInfo, SampleMode
+from wagdat.registry import register_model
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_PATCH_SIZE = 16
+
+
+def _fit_history(tensor: Tensor | None, mask: Tensor | None, steps: int) -> tuple[Tensor | None, Tensor | None]:
+    """Cut (keep the last ``steps``) or front-pad with masked zeros the time axis (dim 2) to ``steps``."""
+    if tensor is None:
+        return None, mask
+    t = tensor.shape[2]
+    if t > steps:
+        return tensor[:, :, t - steps :], None if mask is None else mask[:, :, t - steps :]
+    if t < steps:
+        pad = tensor.new_zeros(*tensor.shape[:2], steps - t, *tensor.shape[3:])
+        new_mask = None
+        if mask is not None:
+            new_mask = torch.cat([mask.new_zeros(*mask.shape[:2], steps - t), mask], dim=2)
+        return torch.cat([pad, tensor], dim=2), new_mask
+    return tensor, mask
+
+
+@register_model("wagdat")
+class SocialWaGDAT(nn.Module):
+    """Social-WaGDAT, a ``Predictor`` and ``TrainableModel`` (see ``wagdat.predictor``, ``wagdat.registry``).
+
+    Args:
+        config: the model configuration.
+        dt: seconds per step.
+        history_steps: T_h the model reads (longer histories are cut, shorter ones front-padded and masked).
+        horizon_steps: the longest T_f it predicts.
+        kind: ``"vehicle"`` or ``"pedestrian"``.
+        patch_size: P, the side of the context patches in cells.
+        context_maps: serialised context maps (``ContextMap.to_state()`` by network), stored for the service.
+        patch_spec: the data side's patch specification as a plain dict, stored for the service.
+
+    Attributes:
+        info: the ``PredictorInfo``.
+        context_maps_state: ``context_maps`` as given (returned by ``extra_state``).
+        attention_weights: the last forward pass's attention (detached): ``{"history": {"topological":
+            [per round [B, T_h, H, N, N]], "temporal": [B, N, H_t, T_h]}, "future": ...}``.
+    """
+
+    def __init__(
+        self,
+        config: ModelConfig,
+        *,
+        dt: float,
+        history_steps: int,
+        horizon_steps: int,
+        kind: str = "vehicle",
+        patch_size: int = DEFAULT_PATCH_SIZE,
+        context_maps: dict[str, Any] | None = None,
+        patch_spec: dict[str, Any] | None = None,
+    ) -> None:
+        super().__init__()
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt must be positive, got {dt}")
+        if history_steps < 1 or horizon_steps < 1:
+            raise ValueError(f"history_steps and horizon_steps must be >= 1, got {history_steps}, {horizon_steps}")
+        if kind not in ("vehicle", "pedestrian"):
+            raise ValueError(f"kind must be 'vehicle' or 'pedestrian', got {kind!r}")
+        self.config = config
+        self.dt, self.patch_size = float(dt), int(patch_size)
+        self.context_maps_state: dict[str, Any] = dict(context_maps or {})
+        self.patch_spec = dict(patch_spec) if patch_spec else None
+        self.info = PredictorInfo(
+            name="wagdat",
+            kind=kind,
+            dt=float(dt),
+            history_steps=int(history_steps),
+            horizon_steps=int(horizon_steps),
+            uses_context=config.uses_context,
+        )
+        f, g, lat, dec = config.features, config.graph, config.latent, config.decoder
+        slope = g.negative_slope
+        self.features = FeatureExtractor(
+            f, g.node_dim, g.edge_threshold_m, config.uses_context, patch_size, slope, use_edges=config.uses_attention
+        )
+
+        def encoder() -> GDATEncoder:
+            return GDATEncoder(
+                g.node_dim,
+                g.gdat_heads,
+                g.gdat_rounds,
+                g.gdat_residual,
+                g.temporal_heads,
+                g.temporal_merge,
+                config.uses_attention,
+                slope,
+            )
+
+        self.history_encoder = encoder()
+        self.future_encoder = encoder()
+        d_h, d_f = self.history_encoder.out_dim, self.future_encoder.out_dim
+        self.posterior = GaussianHead(d_h + d_f, lat.latent_dim, lat.encoder_hidden, lat.encoder_layers, slope)
+        self.prior = (
+            GaussianHead(d_h, lat.latent_dim, lat.encoder_hidden, lat.encoder_layers, slope)
+            if lat.prior == "history"
+            else None
+        )
+        if config.decoder_kind == "bicycle":
+            self.decoder: nn.Module = BicycleDecoder(
+                d_h + lat.latent_dim,
+                dec.hidden,
+                dec.input_every_step,
+                dec.max_accel_mps2,
+                dec.max_decel_mps2,
+                dec.max_steer_rate_rps,
+                dec.max_steer_rad,
+                dec.substeps,
+            )
+        else:
+            self.decoder = DisplacementDecoder(
+                d_h + lat.latent_dim,
+                dec.hidden,
+                dec.input_every_step,
+                f.position_scale_m,
+                dec.displacement_cv_residual,
+                dec.heading_min_step_m,
+            )
+
+    # ------------------------------------------------------------------ TrainableModel
+    @classmethod
+    def from_config(cls, config: dict[str, Any], extra: dict[str, Any]) -> SocialWaGDAT:
+        """Build from the ``[model]`` config section and the data's facts.
+
+        Args:
+            config: see ``ModelConfig.from_dict`` (``preset``, ``variant``, section tables; ``name`` ignored).
+            extra: ``dt``, ``history_steps``, ``horizon_steps`` (required); ``kind`` (default ``"vehicle"``),
+                ``patch_size`` or ``patch_spec`` (a dict with ``size``), ``context_maps`` (optional).
+        """
+        missing = [k for k in ("dt", "history_steps", "horizon_steps") if k not in extra]
+        if missing:
+            raise KeyError(f"SocialWaGDAT.from_config: extra lacks {', '.join(missing)}")
+        kind = str(extra.get("kind", "vehicle"))
+        model_config = ModelConfig.from_dict(
+            config, default_preset="pedestrians" if kind == "pedestrian" else "vehicles"
+        )
+        patch_spec = extra.get("patch_spec")
+        patch_size = extra.get("patch_size")
+        if patch_size is None:
+            patch_size = int(patch_spec["size"]) if isinstance(patch_spec, dict) and "size" in patch_spec else 16
+        return cls(
+            model_config,
+            dt=float(extra["dt"]),
+            history_steps=int(extra["history_steps"]),
+            horizon_steps=int(extra["horizon_steps"]),
+            kind=kind,
+            patch_size=int(patch_size),
+            context_maps=extra.get("context_maps"),
+            patch_spec=patch_spec if isinstance(patch_spec, dict) else None,
+        )
+
+    def config_dict(self) -> dict[str, Any]:
+        """The resolved ``ModelConfig`` as a dict (``ModelConfig.from_dict`` reads it back unchanged)."""
+        return self.config.to_dict()
+
+    def extra_state(self) -> dict[str, Any]:
+        """What ``from_config`` needs beyond the config: dt, steps, kind, patch size, patch spec, context maps."""
+        out: dict[str, Any] = {
+            "dt": self.info.dt,
+            "history_steps": self.info.history_steps,
+            "horizon_steps": self.info.horizon_steps,
+            "kind": self.info.kind,
+            "patch_size": self.patch_size,
+            "context_maps": self.context_maps_state,
+        }
+        if self.patch_spec is not None:
+            out["patch_spec"] = self.patch_spec
+        return out
+
+    @property
+    def attention_weights(self) -> dict[str, dict[str, Any]]:
+        return {"history": self.history_encoder.last_attention, "future": self.future_encoder.last_attention}
+
+    # ------------------------------------------------------------------ encoding
+    def _history_inputs(self, batch: SceneBatch) -> dict[str, Tensor | None]:
+        """Sanitised history tensors fitted to ``info.history_steps`` and each agent's t0 pose."""
+        steps = self.info.history_steps
+        history, hmask = _fit_history(batch.history, batch.history_mask, steps)
+        patches, _ = _fit_history(batch.context_history, None, steps)
+        assert history is not None and hmask is not None
+        agent = batch.agent_mask.bool()
+        mask = hmask.bool() & agent[..., None]  # [B, N, T_h]
+        history = torch.where(mask[..., None], history, torch.zeros_like(history))  # garbage in padding -> 0
+        origin = torch.where(agent[..., None], history[:, :, -1, XY], torch.zeros_like(history[:, :, -1, XY]))
+        yaw = torch.where(agent, history[:, :, -1, HEADING], torch.zeros_like(history[:, :, -1, HEADING]))
+        return {"history": history, "mask": mask, "origin": origin, "yaw": yaw, "patches": patches}
+
+    def _context_valid(self, batch: SceneBatch, patches: Tensor | None) -> Tensor | None:
+        if patches is None or not self.config.uses_context:
+            return None
+        if batch.context_valid is None:
+            return torch.ones(batch.batch_size, dtype=torch.bool, device=patches.device)
+        return batch.context_valid.bool()
+
+    def _encode(
+        self,
+        encoder: GDATEncoder,
+        states: Tensor,
+        mask: Tensor,
+        origin: Tensor,
+        yaw: Tensor,
+        patches: Tensor | None,
+        context_valid: Tensor | None,
+    ) -> Tensor:
+        """``states [B, N, T, 4]`` (zeros where masked), ``mask [B, N, T]`` -> ``[B, N, D]``."""
+        nodes = self.features.nodes(
+            states, mask, origin, yaw, patches if self.config.uses_context else None, context_valid
+        )
+        edge_sq, adjacency = self.features.edges(states, mask)
+        return encoder(nodes, mask, edge_sq, adjacency)
+
+    # ------------------------------------------------------------------ decoding
+    def _decode(self, v_h: Tensor, z: Tensor, speed0: Tensor, delta0: Tensor, l_r: Tensor, steps: int) -> Tensor:
+        """Decode in the agents' t0 frames.
+
+        Args:
+            v_h: [M, D] history encodings; z: [M, K, Z]; speed0, delta0, l_r: [M].
+            steps: T_f.
+
+        Returns:
+            [M, K, T_f, 3] poses in each agent's t0 frame.
+        """
+        m, k, _ = z.shape
+        x = torch.cat([v_h[:, None].expand(-1, k, -1), z], dim=-1).reshape(m * k, -1)  # [M*K, D+Z]
+        rep = lambda t: t[:, None].expand(-1, k).reshape(m * k)  # noqa: E731 - [M] -> [M*K]
+        with torch.profiler.record_function("decoder"):
+            if isinstance(self.decoder, BicycleDecoder):
+                zeros = speed0.new_zeros(m * k)
+                initial = BicycleState(x=zeros, y=zeros, psi=zeros, v=rep(speed0), delta=rep(delta0))
+                axle = rep(l_r)  # l_f = l_r
+                poses, _, _ = self.decoder(x, initial, axle, axle, steps, self.dt)
+            else:
+                poses = self.decoder(x, rep(speed0), steps, self.dt)
+        return poses.view(m, k, steps, POSE_DIM)
+
+    def _agent_dynamics(self, batch: SceneBatch, inputs: dict[str, Tensor | None], agent: Tensor) -> tuple[Tensor, ...]:
+        """``speed0, delta0, l_r`` of the M real agents ([M] each)."""
+        history, mask = inputs["history"], inputs["mask"]
+        assert history is not None and mask is not None
+        dec = self.config.decoder
+        speed0 = history[:, :, -1, SPEED][agent].clamp_min(0.0)
+        length = batch.length[agent].to(speed0.dtype)
+        known = torch.isfinite(length) & (length > 0)
+        l_r = torch.where(known, dec.axle_length_fraction * torch.nan_to_num(length, nan=0.0), dec.default_rear_axle_m)
+        l_r = l_r.clamp_min(0.1)
+        if history.shape[2] >= 2 and isinstance(self.decoder, BicycleDecoder):
+            yaw_rate = wrap_angle(history[:, :, -1, HEADING] - history[:, :, -2, HEADING])[agent] / self.dt
+            valid = (mask[:, :, -1] & mask[:, :, -2])[agent]
+            delta0 = initial_steering(yaw_rate, speed0, l_r, l_r, dec.max_steer_rad, valid)
+        else:
+            delta0 = torch.zeros_like(speed0)
+        return speed0, delta0, l_r
+
+    def _prior(self, v_h: Tensor) -> tuple[Tensor, Tensor]:
+        """Prior mean and log-variance ``[M, Z]``."""
+        if self.prior is None:
+            zeros = v_h.new_zeros(v_h.shape[0], self.config.latent.latent_dim)
+            return zeros, zeros
+        return self.prior(v_h)
+
+    # ------------------------------------------------------------------ Predictor
+    def predict(
+        self,
+        batch: SceneBatch,
+        num_samples: int,
+        *,
+        horizon_steps: int | None = None,
+        generator: torch.Generator | None = None,
+        mode: SampleMode = "sample",
+    ) -> Tensor:
+        """Predict ``num_samples`` futures per agent (see ``wagdat.predictor.Predictor.predict``).
+
+        Returns:
+            [B, N, K, T_f, 3] world poses (x, y, heading); padding agents hold zeros.
+        """
+        steps = self.info.horizon_steps if horizon_steps is None else int(horizon_steps)
+        if not 1 <= steps <= self.info.horizon_steps:
+            raise ValueError(f"horizon_steps must be in 1..{self.info.horizon_steps}, got {steps}")
+        if num_samples < 1:
+            raise ValueError(f"num_samples must be >= 1, got {num_samples}")
+        if mode not in ("sample", "mean"):
+            raise ValueError(f"mode must be 'sample' or 'mean', got {mode!r}")
+        with torch.inference_mode():
+            b, n = batch.agent_mask.shape
+            inputs = self._history_inputs(batch)
+            agent = batch.agent_mask.bool()
+            out = batch.history.new_zeros(b, n, num_samples, steps, POSE_DIM)
+            if not bool(agent.any()):
+                return out
+            ctx_valid = self._context_valid(batch, inputs["patches"])
+            v_h = self._encode(
+                self.history_encoder,
+                inputs["history"],
+                inputs["mask"],
+                inputs["origin"],
+                inputs["yaw"],
+                inputs["patches"],
+                ctx_valid,
+            )[agent]  # [M, D]
+            mean, logvar = self._prior(v_h)
+            m, zdim = mean.shape
+            if mode == "mean":
+                z = mean[:, None].expand(m, num_samples, zdim)
+            else:
+                noise = torch.randn(m, num_samples, zdim, generator=generator, device=mean.device, dtype=mean.dtype)
+                z = reparameterize(mean[:, None], logvar[:, None], noise)
+            speed0, delta0, l_r = self._agent_dynamics(batch, inputs, agent)
+            local = self._decode(v_h, z, speed0, delta0, l_r, steps)  # [M, K, T, 3]
+            origin, yaw = inputs["origin"][agent], inputs["yaw"][agent]  # [M, 2], [M]
+            xy = rotate(local[..., :2], yaw[:, None, None]) + origin[:, None, None]
+            psi = wrap_angle(local[..., 2] + yaw[:, None, None])
+            out[agent] = torch.cat([xy, psi[..., None]], dim=-1)
+            return out
+
+    # ------------------------------------------------------------------ training
+    def training_loss(self, batch: SceneBatch) -> dict[str, Tensor]:
+        """Loss terms on a batch with ground truth.
+
+        ``loss = gamma * l2 + alpha * kl + beta * mmd + variety_weight * variety`` where ``l2`` is the mean
+        squared position error (m^2) of the posterior sample over valid future steps, ``kl`` the mean
+        KL(q || p) per agent (nats), ``mmd`` between the batch's posterior and prior samples, ``variety`` the
+        best-of-K_train mean squared error of prior samples (0 when disabled). ``ade`` (metres, posterior
+        sample) is for logging.
+
+        Raises:
+            ValueError: the batch has no ground truth.
+        """
+        if batch.future is None or batch.future_mask is None:
+            raise ValueError("training_loss needs a batch with future and future_mask")
+        cfg = self.config
+        inputs = self._history_inputs(batch)
+        agent = batch.agent_mask.bool()
+        fmask = batch.future_mask.bool() & agent[..., None]  # [B, N, T_f]
+        has_future = fmask.any(-1)  # [B, N]
+        zero = batch.history.new_zeros(())
+        if not bool(has_future.any()):
+            return {"loss": zero, "l2": zero, "kl": zero, "mmd": zero, "variety": zero, "ade": zero}
+        future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
+        steps = future.shape[2]
+        ctx_valid = self._context_valid(batch, inputs["patches"])
+        origin, yaw = inputs["origin"], inputs["yaw"]
+        v_h_all = self._encode(
+            self.history_encoder, inputs["history"], inputs["mask"], origin, yaw, inputs["patches"], ctx_valid
+        )  # [B, N, D]
+        fut_ctx_valid = self._context_valid(batch, batch.context_future)
+        v_f_all = self._encode(self.future_encoder, future, fmask, origin, yaw, batch.context_future, fut_ctx_valid)
+
+        sel = has_future  # the M agents that have something to reconstruct
+        v_h, v_f = v_h_all[sel], v_f_all[sel]  # [M, D]
+        with torch.profiler.record_function("cvae"):
+            mean_q, logvar_q = self.posterior(torch.cat([v_h, v_f], dim=-1))  # [M, Z]
+            mean_p, logvar_p = self._prior(v_h)
+            z_q = reparameterize(mean_q, logvar_q, torch.randn_like(mean_q))  # [M, Z]
+            z_p = reparameterize(mean_p, logvar_p, torch.randn_like(mean_p))
+            kl = kl_diag_gaussians(mean_q, logvar_q, mean_p, logvar_p).mean()
+            mmd_term = mmd(z_q, z_p, cfg.latent.mmd_kernel, cfg.latent.mmd_bandwidth)
+        use_variety = cfg.loss.variety_weight > 0
+        z = z_q[:, None]  # [M, 1, Z]
+        if use_variety:
+            k = cfg.loss.variety_samples
+            noise = torch.randn(mean_p.shape[0], k, mean_p.shape[1], dtype=mean_p.dtype, device=mean_p.device)
+            z = torch.cat([z, reparameterize(mean_p[:, None], logvar_p[:, None], noise)], dim=1)  # [M, 1+K, Z]
+
+        ph = batch.history.new_zeros(())  # placeholder so every key exists
+        speed0, delta0, l_r = self._agent_dynamics(batch, inputs, sel)
+        local = self._decode(v_h, z, speed0, delta0, l_r, steps)  # [M, 1(+K), T_f, 3]
+        target = rotate(future[..., XY][sel] - origin[sel][:, None], -yaw[sel][:, None])  # [M, T_f, 2]
+        m_f = fmask[sel].to(target.dtype)  # [M, T_f]
+        sq = ((local[..., :2] - target[:, None]) ** 2).sum(-1)  # [M, 1(+K), T_f]
+        valid_steps = m_f.sum()
+        l2 = (sq[:, 0] * m_f).sum() / valid_steps
+        ade = (torch.sqrt(sq[:, 0] + 1e-12) * m_f).sum() / valid_steps
+        if use_variety:
+            per_sample = (sq[:, 1:] * m_f[:, None]).sum(-1) / m_f.sum(-1, keepdim=True)  # [M, K]
+            variety = per_sample.min(dim=1).values.mean()
+        else:
+            variety = ph
+        w = cfg.loss
+        loss = w.gamma * l2 + w.alpha * kl + w.beta * mmd_term + w.variety_weight * variety
+        return {"loss": loss, "l2": l2, "kl": kl, "mmd": mmd_term, "variety": variety, "ade": ade.detach()}
+
+    def extra_repr(self) -> str:
+        cfg = self.config
+        return f"variant={cfg.variant!r}, kind={self.info.kind!r}, dt={self.info.dt}, decoder={cfg.decoder_kind}"

@@ -1,0 +1,156 @@
+"""Decoders: a GRU whose outputs drive either the kinematic bicycle cell or a sum of displacements.
+
+Both decode in the agent's t0 frame (origin at its last observed position, x axis along its heading); the model
+transforms the poses back to world coordinates.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+
+from wagdat.dynamics import BicycleState, rollout_bicycle_states, wrap_angle
+from wagdat.layout import ACCEL, STEER_RATE
+
+
+def saturate(raw: Tensor, max_accel: float, max_decel: float, max_steer_rate: float) -> Tensor:
+    """Map raw GRU outputs to bounded controls with scaled tanh (differentiable, strictly inside the bounds).
+
+    Args:
+        raw: [..., 2] unbounded.
+        max_accel: m/s^2 (upper bound of the acceleration).
+        max_decel: m/s^2, positive (the acceleration's lower bound is ``-max_decel``).
+        max_steer_rate: rad/s (bound of |steering rate|).
+
+    Returns:
+        [..., 2] (``layout.CONTROL_FIELDS``): acceleration in (-max_decel, max_accel), steering rate in
+        (-max_steer_rate, max_steer_rate). A raw output of 0 gives zero controls.
+    """
+    t = torch.tanh(raw)
+    a = t[..., ACCEL]
+    # Asymmetric bounds around 0: tanh scaled by max_accel above 0 and by max_decel below.
+    accel = torch.where(a >= 0, a * max_accel, a * max_decel)
+    rate = t[..., STEER_RATE] * max_steer_rate
+    return torch.stack([accel, rate], dim=-1)
+
+
+class _GRUCore(nn.Module):
+    """GRU fed ``x`` at the first step and zeros after (or ``x`` at every step), then a linear head."""
+
+    def __init__(self, in_dim: int, hidden: int, out_dim: int, input_every_step: bool) -> None:
+        super().__init__()
+        self.in_dim, self.hidden, self.input_every_step = in_dim, hidden, input_every_step
+        self.gru = nn.GRU(in_dim, hidden, batch_first=True)
+        self.head = nn.Linear(hidden, out_dim)
+
+    def forward(self, x: Tensor, steps: int) -> Tensor:
+        """``x [M, in_dim]`` -> ``[M, steps, out_dim]``."""
+        if self.input_every_step:
+            out, _ = self.gru(x[:, None].expand(-1, steps, -1))  # [M, T, hidden]
+        else:
+            out = self._zero_input_gru(x, steps)
+        return self.head(out)
+
+    def _zero_input_gru(self, x: Tensor, steps: int) -> Tensor:
+        """``nn.GRU`` on the sequence ``[x, 0, 0, ...]`` from ``h = 0``, written out with the same weights.
+
+        After the first step the input gates are just ``b_ih``, so the input projection runs once instead of T
+        times: about twice as fast as ``nn.GRU`` on CPU (measured, forward + backward), identical results.
+        """
+        g = self.gru
+        gi_first = torch.addmm(g.bias_ih_l0, x, g.weight_ih_l0.t())  # [M, 3H]
+        h = x.new_zeros(x.shape[0], self.hidden)
+        outs = []
+        for t in range(steps):
+            gi = gi_first if t == 0 else g.bias_ih_l0
+            gh = torch.addmm(g.bias_hh_l0, h, g.weight_hh_l0.t())  # [M, 3H]
+            i_r, i_z, i_n = gi.chunk(3, dim=-1)
+            h_r, h_z, h_n = gh.chunk(3, dim=-1)
+            r = torch.sigmoid(i_r + h_r)
+            z = torch.sigmoid(i_z + h_z)
+            n = torch.tanh(i_n + r * h_n)
+            h = n + z * (h - n)  # (1 - z) * n + z * h
+            outs.append(h)
+        return torch.stack(outs, dim=1)  # [M, T, H]
+
+
+class BicycleDecoder(nn.Module):
+    """GRU -> saturation -> kinematic bicycle cell.
+
+    Shapes:
+        x [M, in_dim], initial ``BicycleState`` fields [M] (own frame: x = y = psi = 0), l_f, l_r [M]
+        -> poses [M, T, 3], controls [M, T, 2], speeds [M, T].
+    """
+
+    def __init__(
+        self,
+        in_dim: int,
+        hidden: int = 128,
+        input_every_step: bool = False,
+        max_accel: float = 4.0,
+        max_decel: float = 8.0,
+        max_steer_rate: float = 1.0,
+        max_steer: float = 0.6,
+        substeps: int = 2,
+    ) -> None:
+        super().__init__()
+        self.core = _GRUCore(in_dim, hidden, 2, input_every_step)
+        self.max_accel, self.max_decel, self.max_steer_rate = max_accel, max_decel, max_steer_rate
+        self.max_steer, self.substeps = max_steer, substeps
+        # Small initial controls: the untrained decoder starts close to constant speed and steering.
+        nn.init.normal_(self.core.head.weight, std=1e-2)
+        nn.init.zeros_(self.core.head.bias)
+
+    def forward(
+        self, x: Tensor, initial: BicycleState, l_f: Tensor, l_r: Tensor, steps: int, dt: float
+    ) -> tuple[Tensor, Tensor, Tensor]:
+        raw = self.core(x, steps)  # [M, T, 2]
+        controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
+        poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, self.max_steer, self.substeps)
+        speeds = torch.stack([s.v for s in states], dim=-1)  # [M, T]
+        return poses, controls, speeds
+
+
+class DisplacementDecoder(nn.Module):
+    """GRU -> per-step displacement (metres, own frame), summed into positions; heading from the motion.
+
+    With ``cv_residual`` the GRU predicts the residual on top of the constant-velocity step
+    ``(v0 dt, 0)`` (our addition, see ``DecoderConfig``). The heading of a step that moves less than
+    ``min_step_m`` repeats the previous heading (the direction of a tiny displacement is noise).
+
+    Shapes:
+        x [M, in_dim], v0 [M] (m/s along the agent's heading) -> poses [M, T, 3].
+    """
+
+    def __init__(
+        self,
+        in_dim: int,
+        hidden: int = 128,
+        input_every_step: bool = False,
+        position_scale: float = 1.0,
+        cv_residual: bool = True,
+        min_step_m: float = 0.05,
+    ) -> None:
+        super().__init__()
+        self.core = _GRUCore(in_dim, hidden, 2, input_every_step)
+        self.position_scale, self.cv_residual, self.min_step_m = position_scale, cv_residual, min_step_m
+        if cv_residual:
+            nn.init.normal_(self.core.head.weight, std=1e-2)
+            nn.init.zeros_(self.core.head.bias)
+
+    def forward(self, x: Tensor, v0: Tensor, steps: int, dt: float) -> Tensor:
+        step = self.core(x, steps) * self.position_scale  # [M, T, 2] metres
+        if self.cv_residual:
+            step = step + torch.stack([v0 * dt, torch.zeros_like(v0)], dim=-1)[:, None, :]
+        xy = step.cumsum(dim=1)  # [M, T, 2]
+        # The heading is read off the motion and carries no gradient (atan2's is undefined at a zero step).
+        motion = step.detach()
+        moved = motion.norm(dim=-1) >= self.min_step_m  # [M, T]
+        heading = torch.atan2(motion[..., 1], motion[..., 0])
+        headings = []
+        prev = torch.zeros_like(v0)
+        for t in range(steps):
+            prev = torch.where(moved[:, t], heading[:, t], prev)
+            headings.append(prev)
+        psi = wrap_angle(torch.stack(headings, dim=1))  # [M, T]
+        return torch.cat([xy, psi[..., None]], dim=-1)

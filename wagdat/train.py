@@ -1,0 +1,866 @@
+"""Training of any registered predictor (``wagdat train``), on one process or under ``torchrun`` (DDP).
+
+The flow: a TOML config file (``TrainConfig``: ``[model]``, ``[train]``, ``[data]``) and a dataset directory
+(``DIR/{train,val,test}.npz``, ``DIR/maps/<network>.npz``, ``DIR/meta.json``, see ``wagdat.data``) go in; the
+model named by ``[model] name`` is built with ``from_config(options, extra)`` and trained with Adam on its own
+``training_loss``; after every ``val_every`` epochs it is scored on the validation split (minADE_K / minFDE_K
+at the full horizon, K = ``[train] val_k``) and early stopping watches minADE_K. Written to ``OUT``
+(atomically, by rank 0 only):
+
+- ``best.pt`` / ``last.pt``: checkpoints (``wagdat.checkpoint.save_model``) with provenance in ``meta``;
+- ``train_state.pt``: optimizer state, epoch, history and RNG state, so ``--resume`` continues from
+  ``last.pt`` (a plain dict, loadable with ``torch.load(..., weights_only=True)``);
+- ``history.json``: per-epoch figures; ``loss.png``: the loss and validation curves.
+
+Distributed: when ``WORLD_SIZE`` > 1 (``torchrun --nproc_per_node 2 -m wagdat.train ...`` or ``wagdat train``
+started by torchrun) the model is wrapped in ``DistributedDataParallel`` (gloo on CPU, nccl on GPU), each rank
+reads its shard through a ``DistributedSampler``, validation sums are all-reduced so every rank takes the same
+early-stopping decision, and only rank 0 writes files.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import logging
+import math
+import os
+import sys
+import time
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import torch
+from torch import Tensor, nn
+from tqdm import tqdm
+
+from wagdat import metrics
+from wagdat.checkpoint import read_checkpoint, save_model
+from wagdat.data.batch import SceneBatch
+from wagdat.errors import UserError
+from wagdat.io import atomic_write_bytes, atomic_write_json
+from wagdat.registry import model_class
+
+logger = logging.getLogger(__name__)
+
+TRAIN_STATE_VERSION = 1
+HISTORY_FILE = "history.json"
+LOSS_PLOT_FILE = "loss.png"
+BEST_FILE = "best.pt"
+LAST_FILE = "last.pt"
+STATE_FILE = "train_state.pt"
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Configuration
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ModelSection:
+    """``[model]``: which registered predictor to train and its own options.
+
+    Attributes:
+        name: a ``wagdat.registry`` name (``wagdat``, ``mm-mlp``, ``p-lstm``...).
+        options: every other key of the section, passed unchanged to the model's ``from_config``.
+    """
+
+    name: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError("name: must be a non-empty string (a registered model name)")
+
+
+@dataclass(frozen=True)
+class TrainSettings:
+    """``[train]``: the optimisation schedule.
+
+    Attributes:
+        lr: Adam learning rate (1e-3, the paper's).
+        weight_decay: Adam L2 penalty (0: none).
+        batch_size: scenes per step (per process under DDP).
+        epochs: the most epochs to run (early stopping or the time budget may end sooner).
+        patience: epochs (validated ones) without a better validation minADE_K before stopping; 0 disables.
+        val_k: K of the validation minADE_K / minFDE_K (20: the product is judged best-of-20).
+        val_every: validate every this many epochs (the last epoch is always validated).
+        val_max_scenes: score at most this many validation scenes (0: all), to keep validation cheap.
+        max_train_scenes: train on at most this many training scenes (a fixed random subset; 0: all).
+        seed: seeds model initialisation, shuffling, context dropout and validation samples.
+        threads: ``torch.set_num_threads`` (under DDP on CPU, divided among the local processes).
+        context_dropout: probability of hiding a scene's context map during training (``context_valid`` False),
+            so the model also learns the no-map case.
+        grad_clip: clip the gradients' global L2 norm to this (0: no clipping).
+        max_train_minutes: wall-clock budget for the whole run in minutes (0: none); when reached, the epoch
+            ends early, is validated and saved, and training stops.
+        num_workers: DataLoader worker processes (0: collate in the training process).
+    """
+
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    batch_size: int = 64
+    epochs: int = 20
+    patience: int = 5
+    val_k: int = 20
+    val_every: int = 1
+    val_max_scenes: int = 0
+    max_train_scenes: int = 0
+    seed: int = 0
+    threads: int = 2
+    context_dropout: float = 0.0
+    grad_clip: float = 5.0
+    max_train_minutes: float = 0.0
+    num_workers: int = 0
+
+    def __post_init__(self) -> None:
+        positive = ("lr", "batch_size", "epochs", "val_k", "val_every", "threads")
+        for name in positive:
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name}: must be > 0, got {getattr(self, name)!r}")
+        non_negative = (
+            "weight_decay",
+            "patience",
+            "val_max_scenes",
+            "max_train_scenes",
+            "seed",
+            "grad_clip",
+            "max_train_minutes",
+            "num_workers",
+        )
+        for name in non_negative:
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
+        if not 0.0 <= self.context_dropout < 1.0:
+            raise ValueError(f"context_dropout: must be in [0, 1), got {self.context_dropout!r}")
+
+
+@dataclass(frozen=True)
+class DataSettings:
+    """``[data]``: how batches are cut from the dataset.
+
+    Attributes:
+        patch_size: side of the context patch in cells (P; the model's Context CNN input).
+        patch_resolution: metres per patch cell.
+        patch_forward_offset: metres ahead of the agent (along its heading) of the patch centre.
+        context: attach context patches: ``"auto"`` (when the model's ``info.uses_context``), ``"on"``, ``"off"``.
+    """
+
+    patch_size: int = 16
+    patch_resolution: float = 1.0
+    patch_forward_offset: float = 4.0
+    context: str = "auto"
+
+    def __post_init__(self) -> None:
+        if self.patch_size <= 0:
+            raise ValueError(f"patch_size: must be > 0, got {self.patch_size!r}")
+        if self.patch_resolution <= 0:
+            raise ValueError(f"patch_resolution: must be > 0, got {self.patch_resolution!r}")
+        if self.context not in ("auto", "on", "off"):
+            raise ValueError(f"context: must be 'auto', 'on' or 'off', got {self.context!r}")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A whole training config file: ``[model]``, ``[train]``, ``[data]``."""
+
+    model: ModelSection
+    train: TrainSettings = field(default_factory=TrainSettings)
+    data: DataSettings = field(default_factory=DataSettings)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON/TOML-like form; ``from_dict(to_dict())`` gives the same config."""
+        return {
+            "model": {"name": self.model.name, **self.model.options},
+            "train": dataclasses.asdict(self.train),
+            "data": dataclasses.asdict(self.data),
+        }
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any], source: str = "config") -> TrainConfig:
+        """Build and validate a config; ``UserError`` names ``source``, the key and the problem."""
+        unknown = sorted(set(raw) - {"model", "train", "data"})
+        if unknown:
+            raise UserError(f"{source}: unknown section(s) {', '.join(unknown)} (expected model, train, data)")
+        if "model" not in raw:
+            raise UserError(f"{source}: missing [model] section")
+        model_raw = dict(_section(raw, "model", source))
+        if "name" not in model_raw:
+            raise UserError(f"{source}: [model] needs a 'name' (a registered model)")
+        name = model_raw.pop("name")
+        try:
+            model = ModelSection(name=name, options=model_raw)
+        except ValueError as exc:
+            raise UserError(f"{source}: [model] {exc}") from None
+        train = _build_section(TrainSettings, _section(raw, "train", source), "train", source)
+        data = _build_section(DataSettings, _section(raw, "data", source), "data", source)
+        return cls(model=model, train=train, data=data)
+
+    @classmethod
+    def from_toml(cls, path: str | os.PathLike) -> TrainConfig:
+        """Read a TOML config file; ``UserError`` names the file if it is missing or malformed."""
+        path = Path(path)
+        if not path.is_file():
+            raise UserError(f"{path}: config file not found")
+        try:
+            raw = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise UserError(f"{path}: not valid TOML ({exc})") from None
+        return cls.from_dict(raw, source=str(path))
+
+    def replace_train(self, **changes: Any) -> TrainConfig:
+        """A copy with ``[train]`` fields changed (command-line overrides); ``UserError`` on a bad value."""
+        changes = {k: v for k, v in changes.items() if v is not None}
+        try:
+            return dataclasses.replace(self, train=dataclasses.replace(self.train, **changes))
+        except ValueError as exc:
+            raise UserError(f"command line: {exc}") from None
+
+
+def _section(raw: Mapping[str, Any], name: str, source: str) -> Mapping[str, Any]:
+    value = raw.get(name, {})
+    if not isinstance(value, Mapping):
+        raise UserError(f"{source}: [{name}] must be a table")
+    return value
+
+
+def _build_section(cls: type, values: Mapping[str, Any], section: str, source: str) -> Any:
+    known = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        raise UserError(
+            f"{source}: unknown key(s) in [{section}]: {', '.join(unknown)} (known: {', '.join(sorted(known))})"
+        )
+    defaults = cls()
+    for key, value in values.items():
+        expected = type(getattr(defaults, key))
+        ok = isinstance(value, expected) and not (expected is not bool and isinstance(value, bool))
+        if expected is float and isinstance(value, int) and not isinstance(value, bool):
+            ok = True
+        if not ok:
+            raise UserError(f"{source}: [{section}] {key} must be {expected.__name__}, got {value!r}")
+    try:
+        return cls(**{k: (float(v) if isinstance(getattr(defaults, k), float) else v) for k, v in values.items()})
+    except ValueError as exc:
+        raise UserError(f"{source}: [{section}] {exc}") from None
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Data
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class DatasetBundle:
+    """A dataset directory opened for training or evaluation.
+
+    Attributes:
+        path: the directory.
+        splits: split name -> the stored scene set (``wagdat.data``'s ragged storage).
+        maps: network name -> ``ContextMap`` (built from the training split).
+        meta: ``meta.json``.
+        dt, history_steps, horizon_steps: the window spec (seconds, steps).
+        kind: ``"vehicle"`` or ``"pedestrian"`` (the agents the dataset holds).
+    """
+
+    path: Path
+    splits: dict[str, Any]
+    maps: dict[str, Any]
+    meta: dict[str, Any]
+    dt: float
+    history_steps: int
+    horizon_steps: int
+    kind: str
+
+    def split(self, name: str) -> Any:
+        """The scene set of split ``name``; ``UserError`` if it is absent or holds no scenes."""
+        if name not in self.splits:
+            raise UserError(f"{self.path}: no split {name!r} (has: {', '.join(sorted(self.splits))})")
+        split = self.splits[name]
+        if scene_count(split) == 0:
+            raise UserError(f"{self.path}/{name}.npz: split {name!r} holds no scenes")
+        return split
+
+
+def open_dataset(path: str | os.PathLike) -> DatasetBundle:
+    """Open a dataset directory written by ``wagdat.data.build``; ``UserError`` names what is wrong."""
+    from wagdat.data import dataset as data_mod  # lazy: keeps ``wagdat --help`` fast
+
+    path = Path(path)
+    if not path.is_dir():
+        raise UserError(f"{path}: dataset directory not found")
+    splits, maps, meta = data_mod.load_dataset_dir(path)
+    spec = meta.get("spec", meta.get("window_spec", {}))
+    try:
+        dt = float(spec["dt"])
+        history_steps = int(spec["history_steps"])
+        horizon_steps = int(spec.get("future_steps", spec.get("horizon_steps")))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise UserError(f"{path}/meta.json: no usable window spec ({exc})") from None
+    # meta.json's own "kind" names the data's origin (``sumo``...), so the agents' kind comes from the agents.
+    kind = str(meta.get("agent_kind") or _infer_kind(splits))
+    return DatasetBundle(path, dict(splits), dict(maps or {}), dict(meta), dt, history_steps, horizon_steps, kind)
+
+
+def _infer_kind(splits: Mapping[str, Any]) -> str:
+    from wagdat.layout import AgentKind
+
+    for split in splits.values():
+        kinds = getattr(split, "kind", None)
+        if kinds is not None and len(kinds):
+            values = torch.as_tensor(kinds)
+            share = (values == int(AgentKind.PEDESTRIAN)).float().mean().item()
+            return "pedestrian" if share > 0.5 else "vehicle"
+    return "vehicle"
+
+
+def scene_count(split: Any) -> int:
+    """Scenes in a stored split (a ``SceneSet`` or any sized dataset)."""
+    return len(split)
+
+
+def make_torch_dataset(split: Any) -> torch.utils.data.Dataset:
+    """The ``torch`` Dataset over a stored split."""
+    from wagdat.data import dataset as data_mod
+
+    if isinstance(split, torch.utils.data.Dataset):
+        return split
+    return data_mod.SceneDataset(split)
+
+
+def make_collator(
+    maps: Mapping[str, Any] | None,
+    data: DataSettings,
+    use_context: bool,
+    context_dropout: float = 0.0,
+    generator: torch.Generator | None = None,
+) -> Any:
+    """The data side's ``Collator``: patches from ``maps`` when ``use_context``, else no context at all."""
+    from wagdat.data import context as context_mod
+    from wagdat.data import dataset as data_mod
+
+    if not use_context:
+        return data_mod.Collator(None, None)
+    spec = context_mod.PatchSpec(
+        size=data.patch_size, resolution=data.patch_resolution, forward_offset=data.patch_forward_offset
+    )
+    return data_mod.Collator(dict(maps or {}), spec, context_dropout=context_dropout, generator=generator)
+
+
+def maps_state(maps: Mapping[str, Any]) -> dict[str, Any]:
+    """The context maps as plain dicts of tensors (``ContextMap.to_state``), for checkpoints."""
+    return {name: cmap.to_state() for name, cmap in maps.items()}
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Distributed helpers
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DistInfo:
+    """Where this process stands in a (possibly single-process) run."""
+
+    rank: int = 0
+    world_size: int = 1
+    local_rank: int = 0
+    local_world_size: int = 1
+
+    @property
+    def enabled(self) -> bool:
+        return self.world_size > 1
+
+    @property
+    def is_main(self) -> bool:
+        return self.rank == 0
+
+
+def dist_from_env() -> DistInfo:
+    """Read torchrun's environment (``WORLD_SIZE``, ``RANK``, ``LOCAL_RANK``, ``LOCAL_WORLD_SIZE``)."""
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    if world <= 1:
+        return DistInfo()
+    return DistInfo(
+        rank=int(os.environ.get("RANK", "0")),
+        world_size=world,
+        local_rank=int(os.environ.get("LOCAL_RANK", "0")),
+        local_world_size=int(os.environ.get("LOCAL_WORLD_SIZE", str(world))),
+    )
+
+
+def resolve_device(device: str, dist: DistInfo) -> torch.device:
+    """``auto``: the local GPU when one is present, else the CPU; ``UserError`` for an unusable choice."""
+    if device == "auto":
+        device = "cuda" if torch.cuda.is_available() else "cpu"
+    if device == "cuda":
+        if not torch.cuda.is_available():
+            raise UserError("--device cuda: no GPU is available")
+        return torch.device("cuda", dist.local_rank % torch.cuda.device_count())
+    if device == "cpu":
+        return torch.device("cpu")
+    raise UserError(f"--device: expected auto, cpu or cuda, got {device!r}")
+
+
+class _LossModule(nn.Module):
+    """Routes ``forward`` to ``training_loss`` so that DDP's forward hooks run (gradient sync needs them)."""
+
+    def __init__(self, model: nn.Module) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, batch: SceneBatch) -> dict[str, Tensor]:
+        return self.model.training_loss(batch)
+
+
+def _all_reduce_sum(values: Tensor, dist: DistInfo) -> Tensor:
+    if dist.enabled:
+        torch.distributed.all_reduce(values, op=torch.distributed.ReduceOp.SUM)
+    return values
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# Validation metric
+# ----------------------------------------------------------------------------------------------------------------
+
+
+def min_ade_fde_sums(samples: Tensor, future: Tensor, future_mask: Tensor, agent_mask: Tensor) -> Tensor:
+    """Sums of per-agent minADE_K and minFDE_K at the full horizon, and the number of agents scored.
+
+    Uses ``wagdat.metrics.min_ade_fde``: the best sample is chosen by ADE over the agent's valid future steps and
+    its FDE is taken at the last valid step (``fde_of_best``, the ETH/UCY convention), so minADE and minFDE
+    describe the same sample, as ``wagdat evaluate`` reports them.
+
+    Args:
+        samples: [B, N, K, T_f, >=2] predicted poses (x, y first).
+        future: [B, N, >=T_f, >=2] ground truth.
+        future_mask: [B, N, >=T_f] valid ground-truth steps.
+        agent_mask: [B, N] real agents.
+
+    Returns:
+        [3] float64 on the CPU: (sum of minADE_K, sum of minFDE_K, agents scored); agents with no valid future
+        step are not scored.
+    """
+    t_f = samples.shape[3]
+    mask = future_mask[:, :, :t_f] & agent_mask[:, :, None]  # [B, N, T_f]
+    d = metrics.min_ade_fde(samples, future[:, :, :t_f], mask)
+    return torch.tensor(
+        [d.result("min_ade").total(), d.result("fde_of_best").total(), float(d.valid.sum())], dtype=torch.float64
+    )
+
+
+def validate(
+    model: nn.Module,
+    batches: Iterable[SceneBatch],
+    k: int,
+    device: torch.device,
+    dist: DistInfo,
+    seed: int,
+) -> dict[str, float]:
+    """minADE_K / minFDE_K (metres) of ``model`` over ``batches`` (all ranks' shards summed)."""
+    model.eval()
+    generator = torch.Generator(device=device).manual_seed(seed + 7919 * dist.rank)
+    sums = torch.zeros(3, dtype=torch.float64)
+    with torch.inference_mode():
+        for batch in batches:
+            batch = batch.to(device)
+            samples = model.predict(batch.without_future(), k, generator=generator)
+            sums += min_ade_fde_sums(samples, batch.future, batch.future_mask, batch.agent_mask)
+    model.train()
+    sums = _all_reduce_sum(sums.to(device) if device.type == "cuda" else sums, dist).cpu()
+    agents = float(sums[2])
+    if agents == 0:
+        return {f"minADE_{k}": math.nan, f"minFDE_{k}": math.nan, "val_agents": 0.0}
+    return {f"minADE_{k}": float(sums[0]) / agents, f"minFDE_{k}": float(sums[1]) / agents, "val_agents": agents}
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# The training loop
+# ----------------------------------------------------------------------------------------------------------------
+
+
+@dataclass
+class TrainResult:
+    """What a run returns (rank 0 has written the files; every rank returns its replica)."""
+
+    model: nn.Module
+    history: list[dict[str, Any]]
+    best: dict[str, Any]
+    epochs_done: int
+    stopped_because: str
+    out_dir: Path
+
+
+def _seed_everything(seed: int) -> None:
+    import random
+
+    import numpy as np
+
+    random.seed(seed)
+    np.random.seed(seed)  # noqa: NPY002 - for code that still uses numpy's global generator
+    torch.manual_seed(seed)
+
+
+def _save_train_state(path: Path, state: dict[str, Any]) -> None:
+    buf = io.BytesIO()
+    torch.save(state, buf)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _load_train_state(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise UserError(f"{path}: no training state to resume from")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises many types for a truncated or foreign file
+        raise UserError(f"{path}: unreadable training state ({type(exc).__name__}: {exc})") from None
+    if not isinstance(state, dict) or state.get("version") != TRAIN_STATE_VERSION:
+        raise UserError(f"{path}: not a wagdat training state (version {TRAIN_STATE_VERSION} expected)")
+    return state
+
+
+def _subset_indices(n: int, limit: int, seed: int) -> list[int]:
+    if limit <= 0 or limit >= n:
+        return list(range(n))
+    g = torch.Generator().manual_seed(seed)
+    return sorted(torch.randperm(n, generator=g)[:limit].tolist())
+
+
+def _make_loader(
+    dataset: torch.utils.data.Dataset,
+    collate: Any,
+    batch_size: int,
+    shuffle: bool,
+    seed: int,
+    dist: DistInfo,
+    num_workers: int,
+) -> tuple[torch.utils.data.DataLoader, torch.utils.data.Sampler | None]:
+    sampler = None
+    generator = torch.Generator().manual_seed(seed)
+    if dist.enabled:
+        sampler = torch.utils.data.distributed.DistributedSampler(
+            dataset, num_replicas=dist.world_size, rank=dist.rank, shuffle=shuffle, seed=seed
+        )
+    loader = torch.utils.data.DataLoader(
+        dataset,
+        batch_size=batch_size,
+        shuffle=shuffle and sampler is None,
+        sampler=sampler,
+        collate_fn=collate,
+        num_workers=num_workers,
+        generator=generator,
+    )
+    return loader, sampler
+
+
+def _loss_terms_to_float(terms: Mapping[str, Tensor]) -> dict[str, float]:
+    return {k: float(v.detach()) for k, v in terms.items() if isinstance(v, Tensor) and v.dim() == 0}
+
+
+class _RunningMeans:
+    def __init__(self) -> None:
+        self.sums: dict[str, float] = {}
+        self.count = 0
+
+    def add(self, terms: Mapping[str, float]) -> None:
+        for k, v in terms.items():
+            self.sums[k] = self.sums.get(k, 0.0) + v
+        self.count += 1
+
+    def means(self) -> dict[str, float]:
+        return {k: v / max(self.count, 1) for k, v in self.sums.items()}
+
+
+def train(
+    dataset_dir: str | os.PathLike,
+    config: TrainConfig | None,
+    out_dir: str | os.PathLike,
+    *,
+    resume: bool = False,
+    epochs: int | None = None,
+    seed: int | None = None,
+    threads: int | None = None,
+    device: str = "auto",
+    config_source: str | None = None,
+) -> TrainResult:
+    """Train the model of ``config`` on ``dataset_dir`` and write checkpoints and history into ``out_dir``.
+
+    Args:
+        dataset_dir: a dataset directory (``wagdat.data``'s layout).
+        config: the training config; ``None`` only with ``resume`` (the stored one is used).
+        out_dir: where ``best.pt``, ``last.pt``, ``train_state.pt``, ``history.json``, ``loss.png`` go.
+        resume: continue from ``out_dir/last.pt`` and ``out_dir/train_state.pt``; ``epochs`` is the total.
+        epochs, seed, threads: override the config's ``[train]`` values.
+        device: ``auto`` (GPU if present), ``cpu`` or ``cuda``.
+        config_source: the config file's path, recorded in the checkpoints' meta.
+
+    Returns:
+        The trained model (this rank's replica), the history, the best validation figures.
+
+    Raises:
+        UserError: a missing or empty dataset, a bad config, an unknown model, nothing to resume from.
+    """
+    out_dir = Path(out_dir)
+    dist = dist_from_env()
+    resume_state: dict[str, Any] | None = None
+    last_payload: dict[str, Any] | None = None
+    if resume:
+        resume_state = _load_train_state(out_dir / STATE_FILE)
+        last_payload, _ = read_checkpoint(out_dir / LAST_FILE)
+        if config is None:
+            config = TrainConfig.from_dict(resume_state["config"], source=str(out_dir / STATE_FILE))
+    if config is None:
+        raise UserError("--config is required (unless --resume continues a run)")
+    config = config.replace_train(epochs=epochs, seed=seed, threads=threads)
+    settings = config.train
+    cls = model_class(config.model.name)  # UserError for an unknown name, before any heavy work
+
+    data = open_dataset(dataset_dir)
+    train_split = data.split("train")
+    val_split = data.split("val")
+
+    dev = resolve_device(device, dist)
+    torch.set_num_threads(max(1, settings.threads // (dist.local_world_size if dev.type == "cpu" else 1)))
+    own_process_group = dist.enabled and not torch.distributed.is_initialized()
+    if own_process_group:
+        backend = "nccl" if dev.type == "cuda" else "gloo"
+        if dev.type == "cuda":
+            torch.cuda.set_device(dev)
+        torch.distributed.init_process_group(backend=backend)
+    _seed_everything(settings.seed)
+
+    extra = {
+        "dt": data.dt,
+        "history_steps": data.history_steps,
+        "horizon_steps": data.horizon_steps,
+        "kind": data.kind,
+        "context_maps": maps_state(data.maps),
+        "patch_spec": {
+            "size": config.data.patch_size,
+            "resolution": config.data.patch_resolution,
+            "forward_offset": config.data.patch_forward_offset,
+        },
+        "patch_size": config.data.patch_size,
+    }
+    where = config_source or "config"
+    try:
+        model = cls.from_config(dict(config.model.options), extra)
+    except UserError as exc:
+        raise UserError(f"{where}: [model] {exc}") from None
+    except (TypeError, ValueError, KeyError) as exc:
+        raise UserError(f"{where}: [model] options rejected by {config.model.name!r}: {exc}") from None
+    if resume and last_payload is not None:
+        if last_payload["predictor"] != config.model.name:
+            raise UserError(
+                f"{out_dir / LAST_FILE}: holds a {last_payload['predictor']!r} model, config asks for "
+                f"{config.model.name!r}"
+            )
+        model.load_state_dict(last_payload["state_dict"])
+    model.to(dev)
+    model.train()
+
+    use_context = {"on": True, "off": False}.get(config.data.context, bool(getattr(model.info, "uses_context", False)))
+    collate_gen = torch.Generator().manual_seed(settings.seed + 104729 * (dist.rank + 1))
+    train_collate = make_collator(data.maps, config.data, use_context, settings.context_dropout, collate_gen)
+    val_collate = make_collator(data.maps, config.data, use_context)
+    train_ds = make_torch_dataset(train_split)
+    val_ds = make_torch_dataset(val_split)
+    train_idx = _subset_indices(len(train_ds), settings.max_train_scenes, settings.seed)
+    val_idx = _subset_indices(len(val_ds), settings.val_max_scenes, settings.seed + 1)
+    train_ds = torch.utils.data.Subset(train_ds, train_idx) if len(train_idx) < len(train_ds) else train_ds
+    val_ds = torch.utils.data.Subset(val_ds, val_idx) if len(val_idx) < len(val_ds) else val_ds
+
+    train_loader, train_sampler = _make_loader(
+        train_ds, train_collate, settings.batch_size, True, settings.seed, dist, settings.num_workers
+    )
+    val_loader, _ = _make_loader(val_ds, val_collate, settings.batch_size, False, settings.seed, dist, 0)
+
+    wrapped: nn.Module = _LossModule(model)
+    if dist.enabled:
+        wrapped = nn.parallel.DistributedDataParallel(
+            wrapped,
+            device_ids=[dev.index] if dev.type == "cuda" else None,
+            # Variants leave some parameters unused on a step (the no-context embedding when every scene has a
+            # map, the future encoder at test time): DDP must not wait for their gradients.
+            find_unused_parameters=True,
+        )
+    optimizer = torch.optim.Adam(model.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
+
+    history: list[dict[str, Any]] = []
+    best: dict[str, Any] = {"epoch": 0, f"minADE_{settings.val_k}": math.inf}
+    start_epoch = 1
+    bad_epochs = 0
+    wall_before = 0.0
+    if resume_state is not None:
+        optimizer.load_state_dict(resume_state["optimizer"])
+        history = list(resume_state["history"])
+        best = dict(resume_state["best"])
+        start_epoch = int(resume_state["epoch"]) + 1
+        bad_epochs = int(resume_state["bad_epochs"])
+        wall_before = float(resume_state["wall_time_s"])
+        torch.set_rng_state(resume_state["rng_cpu"])
+        if resume_state.get("stopped_because") == "early stopping":
+            logger.info("resumed run had stopped early; continuing anyway up to epoch %d", settings.epochs)
+            bad_epochs = 0
+
+    ade_key = f"minADE_{settings.val_k}"
+    budget_s = settings.max_train_minutes * 60.0
+    run_start = time.perf_counter()
+    stopped_because = "epochs done"
+    epoch = start_epoch - 1
+    trained_scenes = 0
+    trained_agents = 0
+    train_time = 0.0
+    if dist.is_main:
+        # out_dir is created by the first atomic write, so a run that fails before its first epoch leaves nothing.
+        logger.info(
+            "training %s on %s: %d train / %d val scenes, device %s, world size %d, epochs %d..%d",
+            config.model.name,
+            data.path,
+            len(train_ds),
+            len(val_ds),
+            dev,
+            dist.world_size,
+            start_epoch,
+            settings.epochs,
+        )
+    for epoch in range(start_epoch, settings.epochs + 1):
+        if train_sampler is not None:
+            train_sampler.set_epoch(epoch)
+        train_loader.generator.manual_seed(settings.seed + epoch)
+        running = _RunningMeans()
+        epoch_start = time.perf_counter()
+        out_of_time = False
+        bar = tqdm(train_loader, desc=f"epoch {epoch}/{settings.epochs}", disable=not dist.is_main, leave=False)
+        for batch in bar:
+            batch = batch.to(dev)
+            terms = wrapped(batch)
+            loss = terms["loss"]
+            if not torch.isfinite(loss):
+                raise RuntimeError(f"non-finite training loss at epoch {epoch}: {_loss_terms_to_float(terms)}")
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            if settings.grad_clip > 0:
+                nn.utils.clip_grad_norm_(model.parameters(), settings.grad_clip)
+            optimizer.step()
+            running.add(_loss_terms_to_float(terms))
+            trained_scenes += batch.batch_size * dist.world_size
+            trained_agents += int(batch.agent_mask.sum()) * dist.world_size
+            bar.set_postfix({k: f"{v:.3g}" for k, v in running.means().items()})
+            if budget_s > 0:
+                flag = torch.tensor([float(time.perf_counter() - run_start + wall_before >= budget_s)])
+                out_of_time = bool(_all_reduce_sum(flag.to(dev), dist).item() > 0)
+                if out_of_time:
+                    break
+        bar.close()
+        train_time_epoch = time.perf_counter() - epoch_start
+        train_time += train_time_epoch
+        record: dict[str, Any] = {
+            "epoch": epoch,
+            "train": running.means(),
+            "train_s": time.perf_counter() - epoch_start,
+        }
+        last_epoch = epoch == settings.epochs or out_of_time
+        improved = False
+        if epoch % settings.val_every == 0 or last_epoch:
+            val = validate(model, val_loader, settings.val_k, dev, dist, settings.seed)
+            record["val"] = val
+            if val[ade_key] < best[ade_key]:
+                best = {"epoch": epoch, **val}
+                bad_epochs = 0
+                improved = True
+            else:
+                bad_epochs += 1
+            if dist.is_main:
+                logger.info(
+                    "epoch %d: loss %.4g, val %s %.3f m, minFDE_%d %.3f m%s",
+                    epoch,
+                    record["train"].get("loss", math.nan),
+                    ade_key,
+                    val[ade_key],
+                    settings.val_k,
+                    val[f"minFDE_{settings.val_k}"],
+                    " (best)" if improved else "",
+                )
+        history.append(record)
+        wall = wall_before + time.perf_counter() - run_start
+        if out_of_time:
+            stopped_because = f"time budget of {settings.max_train_minutes} min"
+        elif settings.patience and bad_epochs >= settings.patience:
+            stopped_because = "early stopping"
+        if dist.is_main:
+            meta = {
+                "dataset": str(data.path.resolve()),
+                "config_file": config_source,
+                "config": config.to_dict(),
+                "epochs": epoch,
+                "best": _jsonable(best),
+                "last_val": record.get("val"),
+                "wall_time_s": wall,
+                "samples_per_s": trained_scenes / train_time if train_time > 0 else None,
+                "agents_per_s": trained_agents / train_time if train_time > 0 else None,
+                "world_size": dist.world_size,
+                "device": str(dev),
+            }
+            save_model(out_dir / LAST_FILE, config.model.name, model, meta)
+            if improved or not (out_dir / BEST_FILE).exists():
+                save_model(out_dir / BEST_FILE, config.model.name, model, meta)
+            _save_train_state(
+                out_dir / STATE_FILE,
+                {
+                    "version": TRAIN_STATE_VERSION,
+                    "config": config.to_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "epoch": epoch,
+                    "best": best,
+                    "bad_epochs": bad_epochs,
+                    "history": history,
+                    "wall_time_s": wall,
+                    "rng_cpu": torch.get_rng_state(),
+                    "stopped_because": stopped_because,
+                },
+            )
+            _write_history(out_dir, history, best, settings.val_k)
+        if stopped_because != "epochs done":
+            break
+    if dist.is_main:
+        logger.info("finished after epoch %d (%s); best %s", epoch, stopped_because, _jsonable(best))
+    if own_process_group:
+        torch.distributed.destroy_process_group()
+    return TrainResult(model, history, best, epoch, stopped_because, out_dir)
+
+
+def _jsonable(values: Mapping[str, Any]) -> dict[str, Any]:
+    return dict(_finite_or_none(dict(values)))
+
+
+def _write_history(out_dir: Path, history: list[dict[str, Any]], best: Mapping[str, Any], k: int) -> None:
+    from wagdat.plots import plot_training_history
+
+    clean = _finite_or_none(history)
+    atomic_write_json(out_dir / HISTORY_FILE, {"epochs": clean, "best": _jsonable(best), "val_k": k})
+    plot_training_history(clean, out_dir / LOSS_PLOT_FILE, k=k)
+
+
+def _finite_or_none(value: Any) -> Any:
+    """``value`` with every non-finite float replaced by ``None`` (JSON has no NaN)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, Mapping):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m wagdat.train ...`` (what ``torchrun`` starts): the ``wagdat train`` command."""
+    from wagdat.cli import main as cli_main
+
+    cli_main(["train", *(argv if argv is not None else sys.argv[1:])])
+
+
+if __name__ == "__main__":
+    main()
