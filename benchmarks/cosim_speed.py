@@ -1,0 +1,110 @@
+"""Real-time factor of the co-simulation and where its time goes.
+
+Runs the roundabout with predictions every 0.5 s for every vehicle against a real service (started here as
+``wagdat serve`` on loopback with an empty model folder unless ``--service-url`` is given), and, on the same
+scenario and seed, SUMO with the recorder's ``LiveReader`` alone (the ceiling the co-simulation can reach).
+
+    python benchmarks/cosim_speed.py --duration 300 --models cvm -k 20
+
+Target: a real-time factor of at least 20.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from sumo_scenarios.cosim import CosimConfig, NetworkSource, run_cosim
+from sumo_scenarios.demo import serve
+from sumo_scenarios.recorder import LiveReader, SimulationSpec, start_simulation
+
+TARGET_RTF = 20.0
+
+
+def bare_sumo(scenario: str, seed: int, simulated_s: float, read_every: int, step_length: float) -> float:
+    """Wall seconds to simulate ``simulated_s`` reading every vehicle every ``read_every`` steps."""
+    t0 = time.perf_counter()
+    with start_simulation(SimulationSpec(scenario=scenario, seed=seed, step_length=step_length)) as sim:
+        reader = LiveReader()
+        for _ in range(round(simulated_s / step_length / read_every)):
+            sim.step(read_every)
+            reader.read()
+    return time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scenario", default="roundabout")
+    p.add_argument("--models", default="cvm")
+    p.add_argument("-k", "--num-samples", type=int, default=20)
+    p.add_argument("--period", type=float, default=0.5)
+    p.add_argument("--duration", type=float, default=300.0, help="simulated seconds with predictions")
+    p.add_argument("--warmup", type=float, default=60.0)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--service-url", default=None, help="an already running service (default: start one)")
+    p.add_argument("--json", type=Path, default=None, help="also write the figures here")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+
+    def run(url: str) -> dict:
+        config = CosimConfig(
+            source=NetworkSource(scenario=args.scenario),
+            service_url=url,
+            models=tuple(m.strip() for m in args.models.split(",")),
+            num_samples=args.num_samples,
+            duration_s=args.duration,
+            warmup_s=args.warmup,
+            seed=args.seed,
+            period_s=args.period,
+            snapshots=0,
+            progress=False,
+        )
+        return run_cosim(config).to_json()
+
+    if args.service_url:
+        res = run(args.service_url)
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            (Path(tmp) / "models").mkdir()
+            with serve(Path(tmp) / "models", Path(tmp) / "service.log") as url:
+                res = run(url)
+    t = res["timing"]
+    sim_s, wall = t["simulated_s"], t["per_seed_wall_s"]
+    bare = bare_sumo(args.scenario, args.seed, sim_s, round(args.period / 0.1), 0.1)
+    requests = sum(m["counts"].get("requests", 0) for m in res["per_model"].values())
+    predicted = sum(m["counts"].get("requested", 0) for m in res["per_model"].values())
+    encode = sum(m["timing"].get("encode_s", 0.0) for m in res["per_model"].values())
+    decode = sum(m["timing"].get("decode_s", 0.0) for m in res["per_model"].values())
+    parts = {
+        "SUMO (step + read)": t["sumo_s"],
+        "HTTP exchange": t["http_s"] - 0.0,
+        "  of which the service": t["service_s"],
+        "JSON encode + decode (client)": encode + decode,
+        "building requests": t["build_s"],
+        "scoring": t["scoring_s"],
+    }
+    other = wall - t["sumo_s"] - t["http_s"] - encode - decode - t["build_s"] - t["scoring_s"]
+    rtf = sim_s / wall
+    print(f"co-simulation speed: {args.scenario}, models {args.models}, K={args.num_samples}, period {args.period} s")
+    print(f"  simulated {sim_s:.0f} s in {wall:.1f} s wall: real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}x)")
+    print(f"  bare SUMO + LiveReader on the same run: {sim_s / bare:.0f}x real time ({bare:.2f} s)")
+    print(
+        f"  {requests} requests, {predicted} vehicle predictions ({predicted / max(requests, 1):.1f} per request), "
+        f"{1e3 * t['http_s'] / max(requests, 1):.1f} ms per request"
+    )
+    print(f"  service time: {t['service_time_source']}")
+    print(f"  {'part':<32}{'seconds':>9}{'share':>8}")
+    for name, sec in {**parts, "other (loop, bookkeeping)": other}.items():
+        print(f"  {name:<32}{sec:>9.2f}{100 * sec / wall:>7.1f}%")
+    if args.json:
+        args.json.write_text(json.dumps({"rtf": rtf, "bare_sumo_rtf": sim_s / bare, "timing": t, "parts": parts}))
+    return 0 if rtf >= TARGET_RTF else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,117 @@
+"""CLI commands of the co-simulation: ``wagdat cosim`` and ``wagdat demo`` (registered by ``wagdat.cli``)."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import typer
+
+from sumo_scenarios.cosim import HORIZONS_S, CosimConfig, NetworkSource, parse_seeds
+from wagdat.errors import UserError
+
+
+def _models(text: str) -> tuple[str, ...]:
+    names = tuple(m.strip() for m in text.split(",") if m.strip())
+    if not names:
+        raise UserError(f"--models: expected comma-separated model names, got {text!r}")
+    return names
+
+
+def cosim(
+    scenario: str | None = typer.Option(None, "--scenario", help="one of ours: roundabout, intersection, highway_ramp"),
+    sumocfg: Path | None = typer.Option(None, "--sumocfg", help="a user SUMO configuration instead of a scenario"),
+    net_file: Path | None = typer.Option(None, "--net-file", help="a user network (with --route-file)"),
+    route_file: Path | None = typer.Option(None, "--route-file", help="the routes of --net-file"),
+    service_url: str = typer.Option("http://127.0.0.1:8000", "--service-url", help="the prediction service"),
+    models: str = typer.Option("wagdat,cvm", "--models", help="comma-separated models, compared on the same states"),
+    num_samples: int = typer.Option(20, "-k", "--num-samples", help="K hypotheses per vehicle"),
+    duration: float = typer.Option(120.0, "--duration", help="simulated seconds with predictions (after warm-up)"),
+    warmup: float = typer.Option(30.0, "--warmup", help="simulated seconds before the first prediction"),
+    seed: int = typer.Option(1, "--seed", help="the (first) SUMO seed"),
+    seeds: str | None = typer.Option(None, "--seeds", help="how many seeds from --seed (3) or a list (1,5,9)"),
+    jobs: int = typer.Option(1, "--jobs", help="seeds simulated in parallel processes"),
+    period: float | None = typer.Option(None, "--period", help="seconds between predictions (default: model dt)"),
+    step_length: float = typer.Option(0.1, "--step-length", help="SUMO step length, seconds"),
+    snapshots: int = typer.Option(3, "--snapshots", help="snapshot plots of predictions on the network"),
+    retries: int = typer.Option(2, "--retries", help="retries of a failed request before the period is missed"),
+    timeout: float = typer.Option(30.0, "--timeout", help="read timeout of a request, seconds"),
+    api_token: str | None = typer.Option(None, "--api-token", envvar="WAGDAT_API_TOKEN", help="bearer token"),
+    out: Path = typer.Option(Path("runs/cosim"), "--out", help="output folder"),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="show a progress bar"),
+) -> None:
+    """Run SUMO in lock-step with the prediction service and score its predictions against the real future.
+
+    Writes results.json, table.md (minADE/minFDE per horizon and model), errors.png and snapshot PNGs to --out.
+    """
+    from sumo_scenarios.cosim import run_cosim
+    from sumo_scenarios.cosim_report import write_report
+
+    logging.getLogger("httpx").setLevel(logging.WARNING)  # one INFO line per request otherwise
+    config = CosimConfig(
+        source=NetworkSource(scenario=scenario, sumocfg=sumocfg, net_file=net_file, route_file=route_file),
+        service_url=service_url,
+        models=_models(models),
+        num_samples=num_samples,
+        duration_s=duration,
+        warmup_s=warmup,
+        seed=seed,
+        period_s=period,
+        step_length_s=step_length,
+        horizons_s=HORIZONS_S,
+        snapshots=snapshots,
+        retries=retries,
+        read_timeout_s=timeout,
+        api_token=api_token,
+        progress=progress,
+    )
+    if scenario is not None:
+        from sumo_scenarios.scenarios import get_scenario
+
+        get_scenario(scenario)
+    result = run_cosim(config, parse_seeds(seeds, seed), jobs)
+    results = write_report(result, out)
+    typer.echo((out / "table.md").read_text())
+    typer.echo(f"wrote {out}/results.json, table.md and plots")
+    if results["errors"]:
+        raise UserError(f"seed(s) {', '.join(results['errors'])} failed: see {out}/results.json")
+    if result.interrupted:
+        raise typer.Exit(130)
+
+
+def demo(
+    out: Path = typer.Option(Path("runs/demo"), "--out", help="output folder"),
+    scenarios: str = typer.Option("roundabout,intersection", "--scenarios", help="comma-separated scenarios"),
+    models: str = typer.Option("wagdat,mm-mlp,cvm", "--models", help="models wanted (the served ones are used)"),
+    duration: float = typer.Option(120.0, "--duration", help="simulated seconds with predictions per scenario"),
+    warmup: float = typer.Option(30.0, "--warmup", help="simulated seconds before the first prediction"),
+    num_samples: int = typer.Option(20, "-k", "--num-samples", help="K hypotheses per vehicle"),
+    seed: int = typer.Option(1, "--seed", help="SUMO seed"),
+    period: float = typer.Option(1.0, "--period", help="seconds between predictions"),
+    model_dir: Path | None = typer.Option(None, "--model-dir", help="checkpoints to serve (default: models/)"),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="show progress bars"),
+) -> None:
+    """Start the service, co-simulate the roundabout and the intersection, print and write the comparison."""
+    from sumo_scenarios.demo import run_demo
+
+    logging.getLogger("httpx").setLevel(logging.WARNING)
+    _, summary = run_demo(
+        out=out,
+        scenarios=_models(scenarios),
+        models=_models(models),
+        duration_s=duration,
+        warmup_s=warmup,
+        num_samples=num_samples,
+        seed=seed,
+        model_dir=model_dir,
+        progress=progress,
+        period_s=period,
+    )
+    typer.echo(summary)
+    typer.echo(f"reports in {out}/")
+
+
+def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
+    """Add ``wagdat cosim`` and ``wagdat demo`` to the root app."""
+    app.command("cosim")(cosim)
+    app.command("demo")(demo)

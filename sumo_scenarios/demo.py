@@ -1,0 +1,197 @@
+"""``wagdat demo``: the README's first command.
+
+Starts ``wagdat serve`` as a real subprocess on a free loopback port with the shipped model folder, waits for
+``/readyz``, co-simulates the roundabout and the intersection with the wanted models (falling back, with a
+warning, to those the service holds), prints the comparison and writes the reports, and stops the service on
+every way out (success, error, Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+from sumo_scenarios.cosim import CosimConfig, NetworkSource, ServiceClient, run_cosim
+from sumo_scenarios.cosim_report import write_report
+from wagdat.errors import UserError
+from wagdat.io import atomic_write_text
+
+log = logging.getLogger(__name__)
+
+READY_TIMEOUT_S = 120.0  # loading and warming up a checkpoint on 2 busy cores
+STOP_TIMEOUT_S = 15.0  # graceful shutdown before SIGKILL
+# Used when none of the wanted models is served: the builtins every service holds.
+FALLBACK_MODELS = ("cvm", "lr")
+# Predictions once a simulated second (not every 0.5 s model step): consecutive predictions overlap 90 % of their
+# horizon, so this halves the service's load at little cost in statistics, and keeps the demo within 5 minutes
+# on 2 shared cores (measured: 4 min 13 s with 0.5 s, cvm + lr, 120 s per scenario, on a busy machine).
+DEMO_PERIOD_S = 1.0
+
+
+def free_port() -> int:
+    """A TCP port free on 127.0.0.1 right now."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _tail(path: Path, lines: int = 5) -> str:
+    try:
+        text = path.read_text(errors="replace").strip().splitlines()
+    except OSError:
+        return ""
+    return " | ".join(text[-lines:])
+
+
+@contextlib.contextmanager
+def serve(
+    model_dir: Path | None, log_path: Path, port: int | None = None, ready_timeout_s: float = READY_TIMEOUT_S
+) -> Iterator[str]:
+    """Run ``wagdat serve`` on loopback for the duration of the block; yields its base URL.
+
+    The service runs in its own session, so a Ctrl-C reaches this process only, and it is stopped here (SIGTERM,
+    then SIGKILL) however the block ends.
+
+    Args:
+        model_dir: ``--model-dir`` (``None``: the service's default, ``<repo>/models``).
+        log_path: where the service's output goes.
+        port: the port (default: a free one).
+        ready_timeout_s: how long to wait for ``/readyz``.
+
+    Raises:
+        UserError: the service exited or did not become ready in time (the message quotes its log).
+    """
+    port = port or free_port()
+    cmd = [sys.executable, "-m", "wagdat.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
+    if model_dir is not None:
+        cmd += ["--model-dir", str(model_dir)]
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    url = f"http://127.0.0.1:{port}"
+    with open(log_path, "wb") as out:
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        with ServiceClient(url, connect_timeout_s=1.0, retries=0) as client:
+            deadline = time.monotonic() + ready_timeout_s
+            while not client.ready():
+                if proc.poll() is not None:
+                    raise UserError(
+                        f"wagdat serve exited with code {proc.returncode} before it was ready: {_tail(log_path)}"
+                    )
+                if time.monotonic() > deadline:
+                    raise UserError(f"wagdat serve was not ready within {ready_timeout_s:.0f} s (log: {log_path})")
+                time.sleep(0.2)
+        log.info("service ready at %s (pid %d)", url, proc.pid)
+        yield url
+    finally:
+        stop(proc)
+
+
+def stop(proc: subprocess.Popen) -> None:
+    """SIGTERM ``proc`` (graceful shutdown), SIGKILL it if it outlives ``STOP_TIMEOUT_S``."""
+    if proc.poll() is not None:
+        return
+    with contextlib.suppress(ProcessLookupError):
+        proc.send_signal(signal.SIGTERM)
+    try:
+        proc.wait(STOP_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            proc.kill()
+        proc.wait(5)
+
+
+def choose_models(wanted: Sequence[str], served: Sequence[str]) -> tuple[str, ...]:
+    """The wanted models the service holds, in the wanted order.
+
+    When some are missing (no trained checkpoint shipped yet), the builtins of ``FALLBACK_MODELS`` the service
+    holds are added so there is still a comparison, with a warning that says so.
+    """
+    have = tuple(m for m in wanted if m in served)
+    missing = [m for m in wanted if m not in served]
+    if not missing:
+        return tuple(have)
+    extra = tuple(m for m in FALLBACK_MODELS if m in served and m not in have)
+    chosen = have + extra
+    if not chosen:
+        raise UserError(f"the service serves none of {', '.join(wanted)} nor {', '.join(FALLBACK_MODELS)}")
+    log.warning(
+        "models %s are not served (no trained checkpoint in the model folder yet?): comparing %s instead",
+        ", ".join(missing),
+        ", ".join(chosen),
+    )
+    return chosen
+
+
+def _default_model_dir() -> Path | None:
+    from service.settings import DEFAULT_MODEL_DIR
+
+    # An explicit --model-dir must exist for the service; the default may be absent (builtins only).
+    return DEFAULT_MODEL_DIR if DEFAULT_MODEL_DIR.is_dir() else None
+
+
+def run_demo(
+    out: Path,
+    scenarios: Sequence[str] = ("roundabout", "intersection"),
+    models: Sequence[str] = ("wagdat", "mm-mlp", "cvm"),
+    duration_s: float = 120.0,
+    warmup_s: float = 30.0,
+    num_samples: int = 20,
+    seed: int = 1,
+    model_dir: Path | None = None,
+    progress: bool = True,
+    period_s: float | None = DEMO_PERIOD_S,
+) -> tuple[dict[str, Any], str]:
+    """Serve, co-simulate each scenario, write ``out/<scenario>/`` reports and ``out/summary.md``.
+
+    Returns:
+        scenario name -> its ``results.json`` content, and the summary's text (the tables).
+
+    Raises:
+        UserError: a bad option, or the service failed to start.
+    """
+    from sumo_scenarios.scenarios import get_scenario
+
+    for name in scenarios:
+        get_scenario(name)
+    if model_dir is not None and not Path(model_dir).is_dir():
+        raise UserError(f"--model-dir: {model_dir} is not a folder")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    results: dict[str, Any] = {}
+    tables: list[str] = []
+    with serve(model_dir if model_dir is not None else _default_model_dir(), out / "service.log") as url:
+        with ServiceClient(url) as client:
+            served = list(client.models())
+        chosen = choose_models(models, served)
+        for name in scenarios:
+            config = CosimConfig(
+                source=NetworkSource(scenario=name),
+                service_url=url,
+                models=chosen,
+                num_samples=num_samples,
+                duration_s=duration_s,
+                warmup_s=warmup_s,
+                seed=seed,
+                period_s=period_s,
+                progress=progress,
+            )
+            result = run_cosim(config)
+            results[name] = write_report(result, out / name)
+            tables.append((out / name / "table.md").read_text())
+            if result.interrupted:
+                break
+    wall = time.perf_counter() - t0
+    summary = "\n".join(tables) + f"\nDemo wall time {wall:.0f} s (service start included).\n"
+    if set(chosen) != set(models):
+        summary += f"\nModels wanted: {', '.join(models)}; served and compared: {', '.join(chosen)}.\n"
+    atomic_write_text(out / "summary.md", summary)
+    return results, summary

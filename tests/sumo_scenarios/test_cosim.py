@@ -1,0 +1,396 @@
+"""The co-simulation client: buffers, scoring and the HTTP client by hand; end to end against a real service.
+
+The end-to-end tests start ``wagdat serve`` as a subprocess on a free loopback port with an empty model folder
+(the builtin ``cvm`` and ``lr`` are always served) and run short co-simulations of the roundabout.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import httpx
+import numpy as np
+import pytest
+import torch
+
+from sumo_scenarios.cosim import (
+    CosimConfig,
+    HorizonSums,
+    ModelScores,
+    NetworkSource,
+    ServiceClient,
+    ServiceRejected,
+    ServiceUnavailable,
+    StateRing,
+    VehicleSlots,
+    parse_models,
+    parse_seeds,
+    run_cosim,
+    score_predictions,
+    steps_of,
+)
+from sumo_scenarios.cosim_report import format_table, write_report
+from sumo_scenarios.demo import choose_models, free_port, serve
+from wagdat.errors import UserError
+from wagdat.metrics import miss_rate
+
+# --- settings and parsing -----------------------------------------------------------------------------------
+
+
+def test_parse_seeds_count_and_list() -> None:
+    assert parse_seeds(None, 4) == (4,)
+    assert parse_seeds("3", 4) == (4, 5, 6)
+    assert parse_seeds("1,5,9", 4) == (1, 5, 9)
+    for bad in ("0", "x", "1,1", "1,a"):
+        with pytest.raises(UserError, match="--seeds"):
+            parse_seeds(bad, 1)
+
+
+def test_steps_of_needs_a_multiple_of_the_step() -> None:
+    assert steps_of(0.5, 0.1, "--period") == 5
+    assert steps_of(1.0, 0.1, "--period") == 10
+    with pytest.raises(UserError, match="--period"):
+        steps_of(0.25, 0.1, "--period")
+
+
+def test_network_source_validation(tmp_path: Path) -> None:
+    with pytest.raises(UserError, match="exactly one"):
+        NetworkSource()
+    with pytest.raises(UserError, match="exactly one"):
+        NetworkSource(scenario="roundabout", sumocfg=tmp_path / "a.sumocfg")
+    with pytest.raises(UserError, match="--route-file"):
+        NetworkSource(net_file=tmp_path / "a.net.xml")
+    with pytest.raises(UserError, match="does not exist"):
+        NetworkSource(net_file=tmp_path / "a.net.xml", route_file=tmp_path / "a.rou.xml")
+    net, rou = tmp_path / "my_town.net.xml", tmp_path / "r.rou.xml"
+    net.write_text("<net/>")
+    rou.write_text("<routes/>")
+    src = NetworkSource(net_file=net, route_file=rou)
+    assert src.name == "my_town" and not src.known
+    assert NetworkSource(scenario="roundabout").known
+
+
+def test_config_validation() -> None:
+    src = NetworkSource(scenario="roundabout")
+    with pytest.raises(UserError, match="-k"):
+        CosimConfig(source=src, num_samples=0)
+    with pytest.raises(UserError, match="twice"):
+        CosimConfig(source=src, models=("cvm", "cvm"))
+    with pytest.raises(UserError, match="--service-url"):
+        CosimConfig(source=src, service_url="localhost:8000")
+    assert "api_token" not in CosimConfig(source=src, api_token="s3cret").settings()
+
+
+def test_parse_models_reads_limits_per_model() -> None:
+    body = {
+        "default_model": "cvm",
+        "models": [
+            {
+                "name": "cvm",
+                "version": "builtin",
+                "kind": "vehicle",
+                "dt": 0.5,
+                "history_steps": 4,
+                "horizon_steps": 10,
+                "limits": {"max_scenes": 8, "max_agents_per_scene": 16, "max_samples": 50},
+            }
+        ],
+    }
+    spec = parse_models(body)["cvm"]
+    assert (spec.dt, spec.history_steps, spec.horizon_steps) == (0.5, 4, 10)
+    assert (spec.max_scenes, spec.max_agents, spec.max_samples) == (8, 16, 50)
+
+
+def test_choose_models_falls_back_to_builtins() -> None:
+    assert choose_models(["wagdat", "cvm"], ["wagdat", "cvm", "lr"]) == ("wagdat", "cvm")
+    # no trained model shipped: the builtins are compared instead
+    assert choose_models(["wagdat", "mm-mlp", "cvm"], ["cvm", "cvm-s", "lr"]) == ("cvm", "lr")
+    assert choose_models(["wagdat"], ["cvm", "lr"]) == ("cvm", "lr")
+
+
+# --- buffers ------------------------------------------------------------------------------------------------
+
+
+def test_state_ring_gather_rejects_stale_entries() -> None:
+    ring = StateRing(capacity=4, slots=2)
+    for step in range(1, 7):  # slot 0 written at steps 1..6, slot 1 only at step 6
+        ring.write(step, np.array([0]), np.array([[step, 0.0, 0.0, 1.0]]))
+    ring.write(6, np.array([1]), np.array([[60.0, 0.0, 0.0, 1.0]]))
+    values, valid = ring.gather(np.array([0, 1]), np.array([[3, 4, 5, 6], [3, 4, 5, 6]]))
+    # slot 0: a ring of 4 holds steps 3..6
+    assert valid[0].tolist() == [True, True, True, True]
+    assert values[0, :, 0].tolist() == [3.0, 4.0, 5.0, 6.0]
+    assert valid[1].tolist() == [False, False, False, True]
+    # step 2 lies in the ring position of step 6: stale, so invalid
+    _, valid = ring.gather(np.array([0]), np.array([[2]]))
+    assert not valid[0, 0]
+
+
+def test_vehicle_slots_quarantine_keeps_a_leavers_future() -> None:
+    ring = StateRing(capacity=10, slots=1)
+    slots = VehicleSlots(ring, quarantine=5)
+    s, new = slots.update(1, ["a"])
+    assert new == [int(s[0])]
+    a = int(s[0])
+    ring.write(1, s, np.zeros((1, 4)))
+    s, _ = slots.update(2, ["b"])  # "a" left: its slot rests, "b" gets another (the ring grows)
+    assert int(s[0]) != a
+    s, _ = slots.update(7, ["b", "c"])  # step 2 + 5: a's slot is free again, and cleared for "c"
+    assert int(s[1]) == a
+    _, valid = ring.gather(np.array([a]), np.array([[1]]))
+    assert not valid[0, 0]
+
+
+# --- scoring ------------------------------------------------------------------------------------------------
+
+
+def test_score_predictions_hand_values() -> None:
+    # Two vehicles, K = 2, T = 2 (dt 1 s); truth moves 1 m along x per step.
+    truth = np.array([[[1.0, 0.0], [2.0, 0.0]], [[1.0, 0.0], [2.0, 0.0]]])
+    samples = np.zeros((2, 2, 2, 2), dtype=np.float32)
+    samples[0, 0] = [[1.0, 0.0], [2.0, 0.0]]  # exact
+    samples[0, 1] = [[1.0, 3.0], [2.0, 3.0]]  # 3 m off
+    samples[1, 0] = [[1.0, 1.0], [2.0, 4.0]]  # errors 1, 4
+    samples[1, 1] = [[1.0, 2.0], [2.0, 2.5]]  # errors 2, 2.5
+    mask = np.array([[True, True], [True, False]])  # vehicle 1 left after step 1
+    [(full, partial)] = score_predictions(samples, truth, mask, {"1.0": 1, "2.0": 2}, 2.0)
+    # at 1 s both are complete: minADE 0 and 1; minFDE 0 and 1
+    assert full["1.0"].n == 2 and full["1.0"].min_ade == pytest.approx(1.0)
+    assert full["1.0"].min_fde == pytest.approx(1.0) and full["1.0"].misses == 0
+    # at 2 s only vehicle 0 is complete (0 m); vehicle 1 is partial, scored on its one step (1 m)
+    assert full["2.0"].n == 1 and full["2.0"].min_ade == pytest.approx(0.0)
+    assert partial["2.0"].n == 1 and partial["2.0"].min_ade == pytest.approx(1.0)
+    assert partial["1.0"].n == 0
+
+
+def test_score_predictions_groups_and_miss_rate_agree_with_metrics() -> None:
+    gen = np.random.default_rng(0)
+    n, k, t = 12, 5, 10
+    samples = gen.normal(0.0, 3.0, (n, k, t, 2)).astype(np.float32)
+    truth = gen.normal(0.0, 1.0, (n, t, 2))
+    mask = np.ones((n, t), dtype=bool)
+    group = np.array([0, 1] * (n // 2))
+    per_group = score_predictions(samples, truth, mask, {"5.0": t}, 2.0, group=group, num_groups=2)
+    [(whole, _)] = score_predictions(samples, truth, mask, {"5.0": t}, 2.0)
+    assert per_group[0][0]["5.0"].n + per_group[1][0]["5.0"].n == n
+    assert per_group[0][0]["5.0"].min_ade + per_group[1][0]["5.0"].min_ade == pytest.approx(whole["5.0"].min_ade)
+    ref = miss_rate(
+        torch.from_numpy(samples)[None], torch.from_numpy(truth).float()[None], torch.from_numpy(mask)[None], 2.0
+    )
+    assert whole["5.0"].misses == round(ref.total())
+
+
+def test_model_scores_merge_and_round_trip() -> None:
+    a = ModelScores(full={"1.0": HorizonSums(n=2, min_ade=1.0, min_fde=2.0, fde_of_best=2.0, misses=1)})
+    a.count("requested", 3)
+    b = ModelScores.from_dict(json.loads(json.dumps(a.to_dict())))
+    a.merge(b)
+    assert a.full["1.0"].n == 4 and a.full["1.0"].misses == 2 and a.counts["requested"] == 6
+    assert a.full["1.0"].means()["min_ade"] == pytest.approx(0.5)
+
+
+# --- the HTTP client ----------------------------------------------------------------------------------------
+
+
+def test_client_retries_503_then_succeeds() -> None:
+    calls = []
+
+    def handler(request: httpx.Request) -> httpx.Response:
+        calls.append(request)
+        if len(calls) == 1:
+            return httpx.Response(503, headers={"Retry-After": "0"}, json={"detail": "busy"})
+        return httpx.Response(200, json={"scenes": []}, headers={"X-Process-Time": "0.004"})
+
+    with ServiceClient("http://svc", transport=httpx.MockTransport(handler), retries=2, backoff_s=0.0) as c:
+        body, timing = c.predict({"scenes": []})
+    assert body == {"scenes": []} and timing.tries == 2 and timing.service_s == pytest.approx(0.004)
+
+
+def test_client_gives_up_and_rejects() -> None:
+    def down(request: httpx.Request) -> httpx.Response:
+        raise httpx.ConnectError("connection refused", request=request)
+
+    client = ServiceClient("http://svc", transport=httpx.MockTransport(down), retries=2, backoff_s=0.0)
+    with client, pytest.raises(ServiceUnavailable, match="ConnectError"):
+        client.predict({})
+    seen = []
+
+    def bad(request: httpx.Request) -> httpx.Response:
+        seen.append(request)
+        return httpx.Response(422, json={"detail": [{"msg": "bad"}]})
+
+    client = ServiceClient("http://svc", transport=httpx.MockTransport(bad), retries=3, backoff_s=0.0)
+    with client, pytest.raises(ServiceRejected, match="422"):
+        client.predict({})
+    assert len(seen) == 1  # a 4xx is not retried
+
+
+# --- end to end against a real service ----------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def service(tmp_path_factory: pytest.TempPathFactory):
+    """A real ``wagdat serve`` on loopback with an empty model folder (builtins only)."""
+    root = tmp_path_factory.mktemp("service")
+    (root / "models").mkdir()
+    with serve(root / "models", root / "service.log") as url:
+        yield url
+
+
+def _config(url: str, **kw) -> CosimConfig:
+    defaults = dict(
+        source=NetworkSource(scenario="roundabout"),
+        service_url=url,
+        models=("cvm", "lr"),
+        num_samples=5,
+        duration_s=40.0,
+        warmup_s=15.0,
+        snapshots=1,
+        progress=False,
+        retries=1,
+        backoff_s=0.05,
+    )
+    defaults.update(kw)
+    return CosimConfig(**defaults)
+
+
+@pytest.mark.sumo
+@pytest.mark.integration
+def test_cosim_end_to_end(service: str, tmp_path: Path) -> None:
+    result = run_cosim(_config(service))
+    res = write_report(result, tmp_path)
+    for name in ("results.json", "table.md", "errors.png", "snapshot_0.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert json.loads((tmp_path / "results.json").read_text())["network"] == "roundabout"
+    assert res["models"]["cvm"]["version"] == "builtin" and res["period_s"] == 0.5
+    for m in ("cvm", "lr"):
+        d = res["per_model"][m]
+        c = d["counts"]
+        # every sent prediction is accounted for: scored, left right away, or teleported
+        assert c["requested"] > 200
+        assert c["scored"] + c.get("no_future", 0) + c.get("teleported", 0) == c["requested"]
+        assert c["scored"] >= 0.9 * c["requested"]
+        assert c.get("missed", 0) == 0
+        for h in ("1.0", "2.0", "3.0", "4.0", "5.0"):
+            v = d["per_horizon"][h]
+            assert v["n"] > 0 and math.isfinite(v["min_ade"]) and math.isfinite(v["min_fde"])
+            assert 0.0 <= v["miss_rate"] <= 1.0
+            assert v["fde_of_best"] >= v["min_fde"] - 1e-9  # the best final error is at most the ADE-best's
+    cvm = res["per_model"]["cvm"]["per_horizon"]
+    assert cvm["1.0"]["min_ade"] < cvm["5.0"]["min_ade"]
+    assert cvm["1.0"]["min_ade"] < 1.5  # a constant-velocity guess 1 s ahead on a 30 m roundabout
+    t = res["timing"]
+    assert t["real_time_factor"] > 0 and t["http_s"] > 0 and t["sumo_s"] > 0
+    assert "| 1 s |" in format_table(res)
+
+
+@pytest.mark.sumo
+@pytest.mark.integration
+def test_service_disappearing_mid_run_is_counted(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    port = free_port()
+    (tmp_path / "models").mkdir()
+    cmd = [sys.executable, "-m", "wagdat.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
+    cmd += ["--model-dir", str(tmp_path / "models")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        url = f"http://127.0.0.1:{port}"
+        with ServiceClient(url, retries=0) as c:
+            deadline = time.monotonic() + 120
+            while not c.ready():
+                assert time.monotonic() < deadline and proc.poll() is None, "service did not start"
+                time.sleep(0.2)
+        real_predict = ServiceClient.predict
+        calls = {"n": 0}
+
+        def predict_then_kill(self, payload, retries=None):
+            calls["n"] += 1
+            if calls["n"] == 21:  # 10 periods (2 models) answered, then the service dies
+                proc.kill()
+                proc.wait(10)
+            return real_predict(self, payload, retries)
+
+        monkeypatch.setattr(ServiceClient, "predict", predict_then_kill)
+        t0 = time.monotonic()
+        result = run_cosim(_config(url, duration_s=30.0, models=("cvm", "lr")))
+        elapsed = time.monotonic() - t0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+    res = write_report(result, tmp_path / "out")
+    cvm = res["per_model"]["cvm"]
+    # 60 periods in 30 s; 10 answered, the other 50 missed, each tried once while the service is down
+    assert cvm["counts"]["missed_periods"] == 50
+    assert cvm["counts"]["scored"] > 50  # what was scored before the gap is kept
+    assert cvm["per_horizon"]["1.0"]["n"] > 0
+    [(start, end)] = res["service_gaps_s"]["1"]
+    assert start == pytest.approx(15.0 + 10 * 0.5) and end == pytest.approx(15.0 + 29.5)
+    assert "Service unavailable" in (tmp_path / "out" / "table.md").read_text()
+    assert elapsed < 60  # no retry storm while the service is gone
+
+
+@pytest.mark.integration
+def test_unreachable_service_fails_fast_with_one_line() -> None:
+    port = free_port()  # nothing listens there
+    proc = subprocess.run(
+        [sys.executable, "-m", "wagdat.cli", "cosim", "--scenario", "roundabout", "--models", "cvm"]
+        + ["--service-url", f"http://127.0.0.1:{port}", "--no-progress"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert lines[-1].startswith("error: --service-url") and "unreachable" in lines[-1]
+    assert "Traceback" not in proc.stderr
+    # The CLI's wall time is mostly interpreter start and imports (torch, under load: 10-20 s); the check itself:
+    t0 = time.monotonic()
+    with pytest.raises(UserError, match="unreachable"):
+        run_cosim(_config(f"http://127.0.0.1:{port}"))
+    assert time.monotonic() - t0 < 5
+
+
+@pytest.mark.integration
+def test_unknown_model_is_a_user_error(service: str) -> None:
+    with pytest.raises(UserError, match="not served.*it serves: .*cvm"):
+        run_cosim(_config(service, models=("cvm", "no-such-model")))
+
+
+@pytest.mark.sumo
+@pytest.mark.integration
+def test_user_network_from_net_and_route_files(service: str, tmp_path: Path, monkeypatch) -> None:
+    from typer.testing import CliRunner
+
+    from sumo_scenarios.demand import write_route_file
+    from sumo_scenarios.scenarios import get_scenario
+    from wagdat.cli import build_app
+
+    scenario = get_scenario("roundabout")
+    net = tmp_path / "my_town.net.xml"
+    shutil.copy(scenario.net_file, net)
+    routes = write_route_file(scenario.demand, net, 3, 120.0, tmp_path / "my_town.rou.xml")
+    sent = []
+    real_predict = ServiceClient.predict
+
+    def spy(self, payload, retries=None):
+        sent.append(payload)
+        return real_predict(self, payload, retries)
+
+    monkeypatch.setattr(ServiceClient, "predict", spy)
+    out = tmp_path / "out"
+    args = ["cosim", "--net-file", str(net), "--route-file", str(routes), "--service-url", service]
+    args += ["--models", "cvm", "-k", "3", "--duration", "20", "--warmup", "15", "--out", str(out), "--no-progress"]
+    r = CliRunner().invoke(build_app(), args)
+    assert r.exit_code == 0, r.output
+    res = json.loads((out / "results.json").read_text())
+    assert res["network"] == "my_town" and res["network_known"] is False
+    assert res["per_model"]["cvm"]["counts"]["scored"] > 0
+    # an unknown network is not sent to the service as if it had a context map for it
+    assert sent and all("network" not in scene for p in sent for scene in p["scenes"])
+    assert "minADE_3" in r.output
