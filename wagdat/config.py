@@ -177,6 +177,8 @@ class DecoderConfig:
         max_decel_mps2: saturation bound of the braking deceleration (positive number), m/s^2.
         max_steer_rate_rps: saturation bound of the steering-angle rate, rad/s.
         max_steer_rad: bound of the steering angle state, rad.
+        max_lateral_accel_mps2: the steering bound shrinks with speed to keep ``v^2 tan(delta) / wheelbase``
+            below this, m/s^2 (0: no speed-dependent bound). Our addition, see ``wagdat.dynamics``.
         substeps: integration sub-steps of the bicycle cell per prediction step.
         default_rear_axle_m: l_r (= l_f) when the vehicle length is unknown, metres.
         axle_length_fraction: l_r = l_f = this fraction of the vehicle length (wheelbase = 2x).
@@ -192,6 +194,7 @@ class DecoderConfig:
     max_decel_mps2: float = 8.0
     max_steer_rate_rps: float = 1.0
     max_steer_rad: float = 0.6
+    max_lateral_accel_mps2: float = 4.0
     substeps: int = 2
     default_rear_axle_m: float = 1.35
     axle_length_fraction: float = 0.3
@@ -215,6 +218,7 @@ class DecoderConfig:
         if self.max_steer_rad >= math.pi / 2:
             raise ValueError(f"decoder.max_steer_rad must be below pi/2, got {self.max_steer_rad}")
         _non_negative("decoder.heading_min_step_m", self.heading_min_step_m)
+        _non_negative("decoder.max_lateral_accel_mps2", self.max_lateral_accel_mps2)
 
 
 @dataclass(frozen=True)

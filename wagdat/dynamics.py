@@ -10,13 +10,17 @@ front / rear axle::
     y'       = v sin(psi + beta)
     psi'     = (v / l_r) sin(beta)
     v'       = a
-    delta'   = delta_dot,   |delta| <= delta_max (clipped)
+    delta'   = delta_dot,   |delta| <= min(delta_max, atan(a_lat_max (l_f + l_r) / v^2))   (clipped)
 
 ``bicycle_step`` integrates them over one sub-step ``h`` with the controls held constant: speed and steering
 angle are linear in time, so their midpoints are exact; the position follows the exact arc of the mid-step
 turn (chord length ``v_mid h sinc(dpsi / 2)`` along ``psi_mid + beta``). The scheme is exact for a constant
 acceleration on a straight line and for a constant speed with a constant steering angle (a circle of radius
 ``l_r / sin(beta)``), and second-order accurate otherwise.
+
+The steering bound shrinks with speed so that the lateral acceleration ``v^2 tan(delta) / (l_f + l_r)`` stays
+below ``a_lat_max``: a fixed bound alone lets a fast, short vehicle (a motorcycle at 35 m/s) turn at several
+rad/s, which no driver does, and makes the untrained decoder spin such agents off the road.
 """
 
 from __future__ import annotations
@@ -62,6 +66,14 @@ def slip_angle(delta: Tensor, l_f: Tensor, l_r: Tensor) -> Tensor:
     return torch.atan(l_r / (l_f + l_r) * torch.tan(delta))
 
 
+def steering_bound(v: Tensor, l_f: Tensor, l_r: Tensor, max_steer: float, max_lat_accel: float | None) -> Tensor:
+    """``min(max_steer, atan(a_lat_max (l_f + l_r) / v^2))``, radians, ``[...]`` (``max_steer`` if no a_lat_max)."""
+    bound = torch.full_like(v, max_steer)
+    if max_lat_accel is None:
+        return bound
+    return torch.minimum(bound, torch.atan(max_lat_accel * (l_f + l_r) / v.square().clamp(min=1e-6)))
+
+
 def bicycle_step(
     state: BicycleState,
     control: Tensor,
@@ -69,6 +81,7 @@ def bicycle_step(
     l_f: Tensor,
     l_r: Tensor,
     max_steer: float,
+    max_lat_accel: float | None = None,
 ) -> BicycleState:
     """Advance the bicycle by ``h`` seconds under constant controls.
 
@@ -78,17 +91,19 @@ def bicycle_step(
         h: sub-step, seconds.
         l_f, l_r: ``[...]`` metres.
         max_steer: bound of |delta|, radians.
+        max_lat_accel: bound of the lateral acceleration, m/s^2 (``None``: only ``max_steer``).
 
     Returns:
         The state after ``h``.
     """
     a, delta_dot = control[..., ACCEL], control[..., STEER_RATE]
-    # delta' = delta_dot, clipped to its bound.
-    delta_new = torch.clamp(state.delta + delta_dot * h, -max_steer, max_steer)
     # v' = a; the speed is clipped at zero: vehicles here never reverse, and a negative v would drive the model
     # backwards along its heading instead of stopping.
     v_new = torch.clamp(state.v + a * h, min=0.0)
     v_mid = 0.5 * (state.v + v_new)
+    # delta' = delta_dot, clipped to its (speed-dependent) bound.
+    bound = steering_bound(torch.maximum(state.v, v_new), l_f, l_r, max_steer, max_lat_accel)
+    delta_new = torch.maximum(torch.minimum(state.delta + delta_dot * h, bound), -bound)
     # beta = atan(l_r / (l_f + l_r) tan(delta)), at the mid-step steering angle.
     beta = slip_angle(0.5 * (state.delta + delta_new), l_f, l_r)
     # psi' = (v / l_r) sin(beta)
@@ -109,6 +124,7 @@ def rollout_bicycle(
     l_r: Tensor,
     max_steer: float,
     substeps: int = 1,
+    max_lat_accel: float | None = None,
 ) -> tuple[Tensor, BicycleState]:
     """Integrate a control sequence, each control held for ``dt`` and split into ``substeps`` sub-steps.
 
@@ -119,12 +135,13 @@ def rollout_bicycle(
         l_f, l_r: ``[...]`` metres.
         max_steer: radians.
         substeps: integration sub-steps per step.
+        max_lat_accel: bound of the lateral acceleration, m/s^2 (``None``: none).
 
     Returns:
         ``(poses [..., T, 3], final_state)``: x, y, psi after each step, and the state after the last one
         (``rollout_bicycle_states`` gives every step's speed and steering angle).
     """
-    poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, max_steer, substeps)
+    poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, max_steer, substeps, max_lat_accel)
     return poses, states[-1]
 
 
@@ -136,6 +153,7 @@ def rollout_bicycle_states(
     l_r: Tensor,
     max_steer: float,
     substeps: int = 1,
+    max_lat_accel: float | None = None,
 ) -> tuple[Tensor, list[BicycleState]]:
     """Like ``rollout_bicycle`` but returns every step's state: ``(poses [..., T, 3], [state_1..state_T])``."""
     h = dt / substeps
@@ -143,7 +161,7 @@ def rollout_bicycle_states(
     states: list[BicycleState] = []
     for t in range(controls.shape[-2]):
         for _ in range(substeps):
-            state = bicycle_step(state, controls[..., t, :], h, l_f, l_r, max_steer)
+            state = bicycle_step(state, controls[..., t, :], h, l_f, l_r, max_steer, max_lat_accel)
         states.append(state)
     poses = torch.stack([torch.stack([s.x, s.y, s.psi], dim=-1) for s in states], dim=-2)
     return poses, states

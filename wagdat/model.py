@@ -148,6 +148,7 @@ class SocialWaGDAT(nn.Module):
                 dec.max_steer_rate_rps,
                 dec.max_steer_rad,
                 dec.substeps,
+                dec.max_lateral_accel_mps2 or None,
             )
         else:
             self.decoder = DisplacementDecoder(

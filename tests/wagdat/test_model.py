@@ -24,8 +24,31 @@ VARIANTS = ["T+C+K", "T", "T+C", "T+C-noatt"]
 
 
 def _model(variant: str = "T+C+K", **config) -> SocialWaGDAT:
+    """A model whose decoder head is non-zero, as after training (a fresh bicycle head is exactly zero)."""
     torch.manual_seed(0)
-    return SocialWaGDAT.from_config({"variant": variant, **config}, EXTRA).eval()
+    model = SocialWaGDAT.from_config({"variant": variant, **config}, EXTRA).eval()
+    torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)
+    return model
+
+
+def test_untrained_bicycle_decoder_rolls_on_at_constant_speed() -> None:
+    torch.manual_seed(0)
+    model = SocialWaGDAT.from_config({"variant": "T+C+K"}, EXTRA).eval()
+    t = torch.arange(4, dtype=torch.float32) * 0.5
+    history = torch.zeros(1, 1, 4, 4)
+    history[..., 0], history[..., 3] = 8.0 * t, 8.0  # along +x at 8 m/s, heading 0
+    batch = SceneBatch(
+        history=history,
+        history_mask=torch.ones(1, 1, 4, dtype=torch.bool),
+        agent_mask=torch.ones(1, 1, dtype=torch.bool),
+        length=torch.full((1, 1), 4.5),
+        width=torch.full((1, 1), 1.8),
+        kind=torch.zeros(1, 1, dtype=torch.long),
+    )
+    out = model.predict(batch, 2, generator=torch.Generator().manual_seed(0))  # [1, 1, 2, 6, 3]
+    expected_x = 8.0 * 1.5 + 8.0 * 0.5 * torch.arange(1, 7, dtype=torch.float32)
+    torch.testing.assert_close(out[0, 0, :, :, 0], expected_x.expand(2, -1), atol=1e-4, rtol=0)
+    torch.testing.assert_close(out[0, 0, :, :, 1:], torch.zeros(2, 6, 2), atol=1e-5, rtol=0)
 
 
 def _batch(seed: int = 0, **kw) -> SceneBatch:

@@ -92,13 +92,17 @@ class BicycleDecoder(nn.Module):
         max_steer_rate: float = 1.0,
         max_steer: float = 0.6,
         substeps: int = 2,
+        max_lat_accel: float | None = 4.0,
     ) -> None:
         super().__init__()
         self.core = _GRUCore(in_dim, hidden, 2, input_every_step)
         self.max_accel, self.max_decel, self.max_steer_rate = max_accel, max_decel, max_steer_rate
-        self.max_steer, self.substeps = max_steer, substeps
-        # Small initial controls: the untrained decoder starts close to constant speed and steering.
-        nn.init.normal_(self.core.head.weight, std=1e-2)
+        self.max_steer, self.substeps, self.max_lat_accel = max_steer, substeps, max_lat_accel
+        # Zero initial controls: the untrained decoder rolls the bicycle on at constant speed and steering.
+        # Even a small random head (std 1e-2) integrates, over 10 steps of 0.5 s, to metres of error on every
+        # agent (measured: ADE 6.9 m against 2.0 m with a zero head on a training batch), which the first
+        # hundreds of updates then spend undoing. The head's weights still get gradients from the GRU state.
+        nn.init.zeros_(self.core.head.weight)
         nn.init.zeros_(self.core.head.bias)
 
     def forward(
@@ -106,7 +110,9 @@ class BicycleDecoder(nn.Module):
     ) -> tuple[Tensor, Tensor, Tensor]:
         raw = self.core(x, steps)  # [M, T, 2]
         controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
-        poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, self.max_steer, self.substeps)
+        poses, states = rollout_bicycle_states(
+            initial, controls, dt, l_f, l_r, self.max_steer, self.substeps, self.max_lat_accel
+        )
         speeds = torch.stack([s.v for s in states], dim=-1)  # [M, T]
         return poses, controls, speeds
 
