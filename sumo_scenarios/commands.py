@@ -1,6 +1,7 @@
 """CLI commands of `sumo_scenarios` (registered by ``wagdat.cli``).
 
-``scenarios build``: rebuild (or ``--check``) the networks with netconvert; ``data sumo``: record scenarios x seeds
+``scenarios build``: rebuild (or ``--check``) the networks with netconvert; ``scenarios heldout``: write the held-out
+network (``sumo_scenarios.heldout``); ``data sumo``: record scenarios (or a ``--net-file`` + ``--route-file``) x seeds
 in parallel processes and build the dataset; ``data plot``: one PNG per network of a dataset folder.
 """
 
@@ -40,18 +41,69 @@ def scenarios_build(
         typer.echo(f"{n}: wrote {build_network(n)}")
 
 
-def _record_job(scenario: str, minutes: float, seed: int, dt: float, warmup_s: float, position: int, out: str):
-    """One recording in a worker process: record, save the tracks atomically, return (path, meta)."""
+def _record_job(
+    scenario: str,
+    minutes: float,
+    seed: int,
+    dt: float,
+    warmup_s: float,
+    position: int,
+    out: str,
+    route_file: str | None = None,
+):
+    """One recording in a worker process: record, save the tracks atomically, return (path, meta).
+
+    ``scenario`` is a scenario name, or a net file path with ``route_file``.
+    """
     from sumo_scenarios.recorder import record
     from wagdat.data.tracks import save_tracks
 
-    tracks = record(scenario, minutes, seed, dt=dt, warmup_s=warmup_s, progress=True, progress_position=position)
+    tracks = record(
+        scenario,
+        minutes,
+        seed,
+        dt=dt,
+        warmup_s=warmup_s,
+        route_file=route_file,
+        progress=True,
+        progress_position=position,
+    )
+    if route_file is not None:
+        # provenance, and lets `data plot` draw the lanes of a network that is not one of ours
+        tracks.meta["net_file"] = scenario
+        tracks.meta["route_file"] = route_file
     save_tracks(tracks, out)
     return out, tracks.meta, tracks.num_agents, tracks.num_rows
 
 
+def _last_departure(route_file: Path) -> float | None:
+    """The latest ``depart`` of a vehicle/trip (or ``end`` of a flow) in a route file, seconds; None if none."""
+    import xml.etree.ElementTree as ET
+
+    last = None
+    for _event, elem in ET.iterparse(route_file, events=("end",)):
+        value = {"flow": elem.get("end"), "vehicle": elem.get("depart"), "trip": elem.get("depart")}.get(elem.tag)
+        try:
+            t = float(value) if value is not None else None
+        except ValueError:  # "triggered", "now"...: not a time
+            t = None
+        if t is not None:
+            last = t if last is None else max(last, t)
+        if elem.tag in ("vehicle", "trip", "flow"):
+            elem.clear()
+    return last
+
+
 def data_sumo(
-    scenario: str = typer.Option("all", "--scenario", help="roundabout, intersection, highway_ramp or all."),
+    scenario: str | None = typer.Option(
+        None, "--scenario", help="roundabout, intersection, highway_ramp or all (default: all, unless --net-file)."
+    ),
+    net_file: Path | None = typer.Option(
+        None, "--net-file", help="Record this network (e.g. a held-out one), not our scenarios; needs --route-file."
+    ),
+    route_file: Path | None = typer.Option(
+        None, "--route-file", help="The routes of --net-file; departures must cover --warmup + --minutes."
+    ),
     minutes: float = typer.Option(10.0, "--minutes", help="Recorded simulated minutes per seed (after the warm-up)."),
     seed: int = typer.Option(1, "--seed", help="First seed."),
     seeds: int = typer.Option(1, "--seeds", help="Number of seeds: seed, seed+1, ..."),
@@ -60,11 +112,26 @@ def data_sumo(
     warmup: float = typer.Option(90.0, "--warmup", help="Simulated seconds before recording starts."),
     out: Path = typer.Option(..., "--out", help="Output folder: OUT/tracks/*.npz, then the dataset files."),
 ) -> None:
-    """Record SUMO traffic (scenarios x seeds) with libsumo and build the dataset from it."""
-    from sumo_scenarios.recorder import steps_per_frame
+    """Record SUMO traffic (scenarios, or one --net-file, x seeds) with libsumo and build the dataset from it.
+
+    With --net-file the tracks' source is the file's stem (town.net.xml -> town) and every seed replays the same
+    --route-file (only SUMO's seed changes: speed factors, driver imperfection); write one route file per seed and
+    run once per seed for different departures.
+    """
+    from sumo_scenarios.recorder import check_xml, steps_per_frame
     from sumo_scenarios.scenarios import resolve_names
 
-    names = resolve_names(scenario)
+    if net_file is not None or route_file is not None:
+        if scenario is not None:
+            raise UserError("--scenario and --net-file exclude each other")
+        if net_file is None or route_file is None:
+            raise UserError("--net-file and --route-file go together")
+        net_file, route_file = check_xml(net_file, "net"), check_xml(route_file, "route")
+        names = (net_file.name.split(".")[0],)
+        targets = {names[0]: (str(net_file), str(route_file))}
+    else:
+        names = resolve_names(scenario or "all")
+        targets = {n: (n, None) for n in names}
     if not minutes > 0:
         raise UserError(f"--minutes must be positive, got {minutes:g}")
     if seeds < 1 or seed < 0:
@@ -76,6 +143,14 @@ def data_sumo(
     steps_per_frame(dt, 0.1)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out: {out} exists and is not a folder")
+    if route_file is not None:
+        last, end = _last_departure(route_file), warmup + minutes * 60.0
+        if last is None or last < end - 60.0:
+            typer.echo(
+                f"warning: {route_file}: last departure at {last if last is not None else 'none'} s, but the recording "
+                f"runs to {end:g} s (--warmup + --minutes): traffic thins out at the end",
+                err=True,
+            )
 
     runs = [(n, s) for n in names for s in range(seed, seed + seeds)]
     tracks_dir = out / "tracks"
@@ -87,10 +162,17 @@ def data_sumo(
         ctx = multiprocessing.get_context("spawn")
         with concurrent.futures.ProcessPoolExecutor(max_workers=min(jobs, len(runs)), mp_context=ctx) as pool:
             futures = {
-                pool.submit(_record_job, n, minutes, s, dt, warmup, i % jobs, str(tracks_dir / f"{n}_seed{s}.npz")): (
-                    n,
+                pool.submit(
+                    _record_job,
+                    targets[n][0],
+                    minutes,
                     s,
-                )
+                    dt,
+                    warmup,
+                    i % jobs,
+                    str(tracks_dir / f"{n}_seed{s}.npz"),
+                    targets[n][1],
+                ): (n, s)
                 for i, (n, s) in enumerate(runs)
             }
             for fut in concurrent.futures.as_completed(futures):
@@ -130,7 +212,10 @@ def data_plot(
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
-    """Add ``scenarios build``, ``data sumo`` and ``data plot``."""
+    """Add ``scenarios build``, ``scenarios heldout``, ``data sumo`` and ``data plot``."""
+    from sumo_scenarios.heldout.commands import scenarios_heldout
+
     groups["scenarios"].command("build")(scenarios_build)
+    groups["scenarios"].command("heldout")(scenarios_heldout)
     groups["data"].command("sumo")(data_sumo)
     groups["data"].command("plot")(data_plot)

@@ -28,7 +28,9 @@ def cosim(
     num_samples: int = typer.Option(20, "-k", "--num-samples", help="K hypotheses per vehicle"),
     duration: float = typer.Option(120.0, "--duration", help="simulated seconds with predictions (after warm-up)"),
     warmup: float = typer.Option(30.0, "--warmup", help="simulated seconds before the first prediction"),
-    seed: int = typer.Option(1, "--seed", help="the (first) SUMO seed"),
+    seed: int = typer.Option(
+        101, "--seed", help="the (first) SUMO seed (the shipped models were trained on seeds 1-4)"
+    ),
     seeds: str | None = typer.Option(None, "--seeds", help="how many seeds from --seed (3) or a list (1,5,9)"),
     jobs: int = typer.Option(1, "--jobs", help="seeds simulated in parallel processes"),
     period: float | None = typer.Option(None, "--period", help="seconds between predictions (default: model dt)"),
@@ -86,7 +88,7 @@ def demo(
     duration: float = typer.Option(120.0, "--duration", help="simulated seconds with predictions per scenario"),
     warmup: float = typer.Option(30.0, "--warmup", help="simulated seconds before the first prediction"),
     num_samples: int = typer.Option(20, "-k", "--num-samples", help="K hypotheses per vehicle"),
-    seed: int = typer.Option(1, "--seed", help="SUMO seed"),
+    seed: int = typer.Option(101, "--seed", help="SUMO seed (the shipped models were trained on seeds 1-4)"),
     period: float = typer.Option(1.0, "--period", help="seconds between predictions"),
     model_dir: Path | None = typer.Option(None, "--model-dir", help="checkpoints to serve (default: models/)"),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="show progress bars"),

@@ -144,7 +144,7 @@ def run_demo(
     duration_s: float = 120.0,
     warmup_s: float = 30.0,
     num_samples: int = 20,
-    seed: int = 1,
+    seed: int = 101,
     model_dir: Path | None = None,
     progress: bool = True,
     period_s: float | None = DEMO_PERIOD_S,

@@ -36,7 +36,25 @@ FOCUS = {
     "roundabout": (-70.0, 70.0, -70.0, 70.0),
     "intersection": (-50.0, 50.0, -50.0, 50.0),
     "highway_ramp": (450.0, 900.0, -30.0, 6.0),
+    "town": (-30.0, 330.0, -30.0, 330.0),  # held-out (sumo_scenarios.heldout): the 3 x 3 grid without its arms
 }
+
+
+def _net_file_of(name: str, tracks: Sequence[Tracks]) -> Path | None:
+    """The net of ``name``: a training scenario's, a held-out network's, else the ``net_file`` its tracks recorded
+    (``data sumo --net-file``) if that file still exists; None when none is found (the lanes are then not drawn)."""
+    from sumo_scenarios.heldout import HELDOUT
+    from sumo_scenarios.scenarios import SCENARIOS
+
+    if name in SCENARIOS:
+        return SCENARIOS[name].net_file
+    if name in HELDOUT:
+        return HELDOUT[name].net_file
+    for t in tracks:
+        path = t.meta.get("net_file")
+        if path and Path(path).is_file():
+            return Path(path)
+    return None
 
 
 def lane_shapes(net_file: str | os.PathLike) -> list[tuple[np.ndarray, float, bool]]:
@@ -83,8 +101,6 @@ def plot_network(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from sumo_scenarios.scenarios import SCENARIOS
-
     out_path = Path(out_path)
     # a long thin network (the highway) gets three stacked panels with y stretched; the others a 2 x 2 grid
     wide = name in FOCUS and (FOCUS[name][1] - FOCUS[name][0]) > 4 * (FOCUS[name][3] - FOCUS[name][2])
@@ -97,7 +113,7 @@ def plot_network(
         ax_full = fig.add_subplot(grid[0, :])
         ax_zoom = fig.add_subplot(grid[1, 0])
         ax_map = fig.add_subplot(grid[1, 1])
-    net_file = SCENARIOS[name].net_file if name in SCENARIOS else None
+    net_file = _net_file_of(name, tracks)
     lanes = lane_shapes(net_file) if net_file is not None else []
     for ax in (ax_full, ax_zoom, ax_map):
         for shape, _width, internal in lanes:
