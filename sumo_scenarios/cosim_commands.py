@@ -85,7 +85,7 @@ def demo(
     out: Path = typer.Option(Path("runs/demo"), "--out", help="output folder"),
     scenarios: str = typer.Option("roundabout,intersection", "--scenarios", help="comma-separated scenarios"),
     models: str = typer.Option("wagdat,mm-mlp,cvm", "--models", help="models wanted (the served ones are used)"),
-    duration: float = typer.Option(120.0, "--duration", help="simulated seconds with predictions per scenario"),
+    duration: float = typer.Option(90.0, "--duration", help="simulated seconds with predictions per scenario"),
     warmup: float = typer.Option(30.0, "--warmup", help="simulated seconds before the first prediction"),
     num_samples: int = typer.Option(20, "-k", "--num-samples", help="K hypotheses per vehicle"),
     seed: int = typer.Option(101, "--seed", help="SUMO seed (the shipped models were trained on seeds 1-4)"),

@@ -141,7 +141,7 @@ def run_demo(
     out: Path,
     scenarios: Sequence[str] = ("roundabout", "intersection"),
     models: Sequence[str] = ("wagdat", "mm-mlp", "cvm"),
-    duration_s: float = 120.0,
+    duration_s: float = 90.0,
     warmup_s: float = 30.0,
     num_samples: int = 20,
     seed: int = 101,

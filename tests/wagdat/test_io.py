@@ -26,3 +26,14 @@ def test_failed_write_keeps_old_file(tmp_path: Path) -> None:
         atomic_savez(target, {"x": Unwritable()})  # type: ignore[dict-item]
     assert np.load(target)["x"].tolist() == [0, 1, 2]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.npz"]
+
+
+def test_atomic_write_gives_the_usual_file_mode(tmp_path: Path) -> None:
+    import os
+
+    umask = os.umask(0o022)
+    try:
+        atomic_write_text(tmp_path / "a.txt", "x")
+    finally:
+        os.umask(umask)
+    assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o644
