@@ -98,8 +98,38 @@ def winner_take_all(local_pred: Tensor, local_future: Tensor, future_mask: Tenso
     return ade, ade.argmin(-1), n > 0
 
 
+class TrainableBaseline:
+    """``from_config`` / ``config_dict`` / ``extra_state`` shared by the trainable baselines.
+
+    A baseline is built from its config dataclass (``config_cls``) and the data's facts (dt, history and horizon
+    steps, kind), which is also all a checkpoint needs beyond the state dict.
+    """
+
+    config_cls: type
+    config: Any
+    info: PredictorInfo
+
+    @classmethod
+    def from_config(cls, config: dict[str, Any], extra: dict[str, Any]) -> Any:
+        check_extra(extra)
+        return cls(  # type: ignore[call-arg]
+            config_from_dict(cls.config_cls, config),
+            float(extra["dt"]),
+            int(extra["history_steps"]),
+            int(extra["horizon_steps"]),
+            str(extra.get("kind", "vehicle")),
+        )
+
+    def config_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self.config)
+
+    def extra_state(self) -> dict[str, Any]:
+        i = self.info
+        return {"dt": i.dt, "history_steps": i.history_steps, "horizon_steps": i.horizon_steps, "kind": i.kind}
+
+
 @register_model("mm-mlp")
-class MMMLP(nn.Module):
+class MMMLP(TrainableBaseline, nn.Module):
     """Multi-modal per-agent MLP.
 
     Shapes:
@@ -107,6 +137,8 @@ class MMMLP(nn.Module):
         ``forward``: local trajectories [B, N, M, T_f, 2] and logits [B, N, M];
         ``predict``: [B, N, K, T_f, 3] world poses.
     """
+
+    config_cls: type = MMMLPConfig
 
     def __init__(self, config: MMMLPConfig, dt: float, history_steps: int, horizon_steps: int, kind: str) -> None:
         super().__init__()
@@ -137,24 +169,6 @@ class MMMLP(nn.Module):
     def __repr__(self) -> str:
         c = self.config
         return f"MMMLP(hidden={c.hidden}, layers={c.layers}, modes={c.num_modes}, T_f={self.info.horizon_steps})"
-
-    @classmethod
-    def from_config(cls, config: dict[str, Any], extra: dict[str, Any]) -> MMMLP:
-        check_extra(extra)
-        return cls(
-            config_from_dict(MMMLPConfig, config),
-            float(extra["dt"]),
-            int(extra["history_steps"]),
-            int(extra["horizon_steps"]),
-            str(extra.get("kind", "vehicle")),
-        )
-
-    def config_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self.config)
-
-    def extra_state(self) -> dict[str, Any]:
-        i = self.info
-        return {"dt": i.dt, "history_steps": i.history_steps, "horizon_steps": i.horizon_steps, "kind": i.kind}
 
     def forward(self, batch: SceneBatch) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """Local trajectories [B, N, M, T_f, 2] (metres), logits [B, N, M], origin [B, N, 2], heading [B, N]."""

@@ -16,7 +16,6 @@ agents of one scene and one sample index together. Loops run over time steps onl
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,7 +23,6 @@ import torch
 from torch import Tensor, nn
 
 from wagdat.baselines.common import (
-    check_extra,
     check_kind,
     check_num_samples,
     fit_history,
@@ -34,7 +32,7 @@ from wagdat.baselines.common import (
     to_local,
     to_world,
 )
-from wagdat.baselines.mm_mlp import config_from_dict, winner_take_all
+from wagdat.baselines.mm_mlp import TrainableBaseline, winner_take_all
 from wagdat.data.batch import SceneBatch
 from wagdat.layout import SPEED, XY
 from wagdat.predictor import PredictorInfo, SampleMode
@@ -70,7 +68,7 @@ def repeat_samples(x: Tensor, k: int) -> Tensor:
     return x.unsqueeze(0).expand(k, *x.shape).reshape(k * x.shape[0], *x.shape[1:])
 
 
-class NoisySeq2Seq(nn.Module):
+class NoisySeq2Seq(TrainableBaseline, nn.Module):
     """Noise-conditioned LSTM encoder-decoder with interaction hooks.
 
     Shapes:
@@ -103,24 +101,6 @@ class NoisySeq2Seq(nn.Module):
         return f"{type(self).__name__}(hidden={c.hidden}, noise_dim={c.noise_dim}, T_f={self.info.horizon_steps})"
 
     # --- construction and checkpoints ---------------------------------------------------------------------
-    @classmethod
-    def from_config(cls, config: dict[str, Any], extra: dict[str, Any]) -> NoisySeq2Seq:
-        check_extra(extra)
-        return cls(
-            config_from_dict(cls.config_cls, config),
-            float(extra["dt"]),
-            int(extra["history_steps"]),
-            int(extra["horizon_steps"]),
-            str(extra.get("kind", "vehicle")),
-        )
-
-    def config_dict(self) -> dict[str, Any]:
-        return dataclasses.asdict(self.config)
-
-    def extra_state(self) -> dict[str, Any]:
-        i = self.info
-        return {"dt": i.dt, "history_steps": i.history_steps, "horizon_steps": i.horizon_steps, "kind": i.kind}
-
     # --- interaction hooks (no interaction here: P-LSTM) ----------------------------------------------------
     def encoder_social(self, h: Tensor, pos: Tensor, valid: Tensor, heading0: Tensor) -> Tensor | None:
         """Pooled neighbour states [B, N, encoder_social_dim] from h [B, N, H], world pos [B, N, 2], valid [B, N]."""
