@@ -55,6 +55,9 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         batch_size: int = typer.Option(64, "--batch-size", help="Scenes per batch."),
         plot_scenes: int = typer.Option(3, "--plot-scenes", help="Scenes drawn per model (0: none)."),
         device: str = typer.Option("cpu", "--device", help="auto, cpu or cuda."),
+        max_scenes: int = typer.Option(
+            0, "--max-scenes", help="Score at most this many scenes per network (a seeded random subset; 0: all)."
+        ),
     ) -> None:
         """Score checkpoints and baselines per network and horizon; write results.json, table.md and plots."""
         from wagdat.errors import UserError
@@ -70,6 +73,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
                 no_context=no_context,
                 plot_scenes=plot_scenes,
                 device=device,
+                max_scenes=max_scenes,
             )
         except ValueError as exc:
             raise UserError(str(exc)) from None

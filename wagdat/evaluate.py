@@ -64,6 +64,8 @@ class EvalSettings:
         no_context: evaluate as if no map were known (no context patches; ``context_valid`` False).
         plot_scenes: scenes drawn per model (0: no scene plots).
         device: ``auto``, ``cpu`` or ``cuda``.
+        max_scenes: score at most this many scenes per network, a fixed random subset drawn with ``seed``
+            (0: all); for a quicker figure on a slow machine, reported in the results' counts.
     """
 
     split: str = "test"
@@ -74,8 +76,11 @@ class EvalSettings:
     no_context: bool = False
     plot_scenes: int = 3
     device: str = "cpu"
+    max_scenes: int = 0
 
     def __post_init__(self) -> None:
+        if self.max_scenes < 0:
+            raise ValueError(f"--max-scenes must be >= 0, got {self.max_scenes}")
         if self.k < 2:
             raise ValueError(f"-k must be >= 2 (KDE-NLL needs two samples), got {self.k}")
         if self.batch_size < 1:
@@ -247,6 +252,9 @@ def evaluate(
     counts: dict[str, dict[str, int]] = {}
     for net in networks:
         idx = [i for i, s in enumerate(scene_nets) if s == net]
+        if 0 < settings.max_scenes < len(idx):
+            pick = torch.randperm(len(idx), generator=torch.Generator().manual_seed(settings.seed))
+            idx = sorted(idx[i] for i in pick[: settings.max_scenes].tolist())
         subset = split.subset(idx)
         counts[net] = {"scenes": len(subset), "agents": int(subset.num_agents)}
         loader = torch.utils.data.DataLoader(
