@@ -40,23 +40,24 @@ def strip_header(xml: bytes) -> bytes:
     return _HEADER_COMMENT.sub(rb"\1", xml, count=1)
 
 
-def _run_netconvert(name: str, out_file: Path) -> bytes:
-    scenario = get_scenario(name)
-    if not scenario.netccfg.exists():
-        raise UserError(f"{scenario.netccfg}: netconvert configuration missing")
-    cmd = [netconvert_binary(), "-c", scenario.netccfg.name, "-o", str(out_file), "--no-warnings"]
-    # run in the network folder: the .netccfg names its inputs relative to itself
-    proc = subprocess.run(cmd, cwd=scenario.network_dir, capture_output=True, text=True, check=False)
-    if proc.returncode != 0:
-        msg = (proc.stderr or proc.stdout).strip().splitlines()
-        raise UserError(f"{scenario.netccfg}: netconvert failed: {' | '.join(msg[-5:])}")
-    return strip_header(out_file.read_bytes())
+def netconvert_bytes(netccfg: Path, name: str) -> bytes:
+    """Run netconvert on ``netccfg`` in a temporary folder; the built net's bytes, header stripped."""
+    if not netccfg.exists():
+        raise UserError(f"{netccfg}: netconvert configuration missing")
+    with tempfile.TemporaryDirectory(prefix=f"wagdat-net-{name}-") as tmp:
+        out_file = Path(tmp) / f"{name}.net.xml"
+        cmd = [netconvert_binary(), "-c", netccfg.name, "-o", str(out_file), "--no-warnings"]
+        # run in the network folder: the .netccfg names its inputs relative to itself
+        proc = subprocess.run(cmd, cwd=netccfg.parent, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            msg = (proc.stderr or proc.stdout).strip().splitlines()
+            raise UserError(f"{netccfg}: netconvert failed: {' | '.join(msg[-5:])}")
+        return strip_header(out_file.read_bytes())
 
 
 def build_network_bytes(name: str) -> bytes:
     """Build the network ``name`` in a temporary folder and return the net file's bytes (header stripped)."""
-    with tempfile.TemporaryDirectory(prefix=f"wagdat-net-{name}-") as tmp:
-        return _run_netconvert(name, Path(tmp) / f"{name}.net.xml")
+    return netconvert_bytes(get_scenario(name).netccfg, name)
 
 
 def build_network(name: str) -> Path:

@@ -18,12 +18,10 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import subprocess
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from sumo_scenarios.build import netconvert_binary, strip_header
+from sumo_scenarios.build import netconvert_bytes, strip_header
 from sumo_scenarios.demand import DemandSpec, Flow, write_route_file
 from wagdat.errors import UserError
 from wagdat.io import atomic_write_bytes, atomic_write_text
@@ -113,18 +111,7 @@ def get_heldout(name: str) -> HeldoutNetwork:
 
 def build_heldout_bytes(name: str) -> bytes:
     """Build the held-out network ``name`` with netconvert in a temporary folder; the net's bytes, header stripped."""
-    network = get_heldout(name)
-    if not network.netccfg.exists():
-        raise UserError(f"{network.netccfg}: netconvert configuration missing")
-    with tempfile.TemporaryDirectory(prefix=f"wagdat-net-{name}-") as tmp:
-        out_file = Path(tmp) / f"{name}.net.xml"
-        cmd = [netconvert_binary(), "-c", network.netccfg.name, "-o", str(out_file), "--no-warnings"]
-        # run in the folder: the .netccfg names its inputs relative to itself
-        proc = subprocess.run(cmd, cwd=HELDOUT_DIR, capture_output=True, text=True, check=False)
-        if proc.returncode != 0:
-            msg = (proc.stderr or proc.stdout).strip().splitlines()
-            raise UserError(f"{network.netccfg}: netconvert failed: {' | '.join(msg[-5:])}")
-        return strip_header(out_file.read_bytes())
+    return netconvert_bytes(get_heldout(name).netccfg, name)
 
 
 def build_heldout(name: str) -> Path:
