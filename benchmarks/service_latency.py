@@ -159,11 +159,25 @@ async def closed_loop(url: str, payload: dict[str, Any], clients: int, duration:
     return done / elapsed, done * agents / elapsed
 
 
+def server_ms(response: httpx.Response) -> float | None:
+    """The service's own time (``Server-Timing: app;dur=MS``), or ``None`` without the header."""
+    value = response.headers.get("server-timing", "")
+    _, _, dur = value.partition("dur=")
+    return float(dur) if dur else None
+
+
 async def open_loop(url: str, payload: dict[str, Any], rate: float, duration: float) -> dict[str, Any]:
-    """Requests started at ``rate`` per second whatever the answers; statuses and latencies of the 200s."""
+    """Requests started at ``rate`` per second whatever the answers.
+
+    Returns the statuses, the client-side latencies of the 200s (``ok_ms``: includes the client's own queueing
+    for a connection) and the server's own time of the 200s and the 503s (``Server-Timing``).
+    """
     statuses: dict[str, int] = {}
     ok_ms: list[float] = []
-    limits = httpx.Limits(max_connections=512, max_keepalive_connections=512)
+    server: dict[str, list[float]] = {"200": [], "503": []}
+    # Idle connections expire on the client first (2 s, the server keeps them 75 s): no reuse of a socket the
+    # server is closing.
+    limits = httpx.Limits(max_connections=512, max_keepalive_connections=512, keepalive_expiry=2.0)
     async with httpx.AsyncClient(timeout=120, limits=limits) as c:
 
         async def one() -> None:
@@ -173,6 +187,9 @@ async def open_loop(url: str, payload: dict[str, Any], rate: float, duration: fl
                 key = str(r.status_code)
                 if r.status_code == 200:
                     ok_ms.append((time.perf_counter() - start) * 1000)
+                ms = server_ms(r)
+                if ms is not None and key in server:
+                    server[key].append(ms)
             except httpx.HTTPError as exc:
                 key = type(exc).__name__
             statuses[key] = statuses.get(key, 0) + 1
@@ -187,7 +204,7 @@ async def open_loop(url: str, payload: dict[str, Any], rate: float, duration: fl
             tasks.append(asyncio.create_task(one()))
             i += 1
         await asyncio.gather(*tasks)
-    return {"statuses": statuses, "ok_ms": ok_ms, "sent": i}
+    return {"statuses": statuses, "ok_ms": ok_ms, "server_ms": server, "sent": i}
 
 
 def ensure_model_dir(model_dir: Path | None, tmp: Path) -> tuple[Path, str]:
@@ -250,6 +267,7 @@ def main() -> None:
             stop_server(proc)
 
         ok = overload["ok_ms"]
+        srv = overload["server_ms"]
         statuses = overload["statuses"]
         rows += [
             (f"{args.clients} clients, batching on: agents/s", f"{aps_on:.0f} ({rps_on:.1f} req/s)"),
@@ -261,8 +279,16 @@ def main() -> None:
             ),
             ("overload: only 200 and 503", str(set(statuses) <= {"200", "503"})),
             (
-                "overload: 200s p50 / p99",
+                "overload: 200s p50 / p99 (client side)",
                 f"{percentile(ok, 50):.0f} ms / {percentile(ok, 99):.0f} ms" if ok else "no 200",
+            ),
+            (
+                "overload: server's own time, 200s p50 / p99",
+                f"{percentile(srv['200'], 50):.0f} ms / {percentile(srv['200'], 99):.0f} ms" if srv["200"] else "-",
+            ),
+            (
+                "overload: server's own time, 503s p50 / p99",
+                f"{percentile(srv['503'], 50):.1f} ms / {percentile(srv['503'], 99):.1f} ms" if srv["503"] else "-",
             ),
             ("after overload: alive, /healthz, /readyz", f"{alive}, {health}, {ready}"),
             ("exit code after SIGTERM", str(code_on)),

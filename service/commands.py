@@ -59,6 +59,7 @@ def serve(
         "port": settings.port,
         "log_level": log_level,
         "timeout_graceful_shutdown": settings.graceful_timeout_s,
+        "timeout_keep_alive": settings.keep_alive_s,
         "lifespan": "on",
     }
     if settings.workers > 1:

@@ -11,8 +11,10 @@ How a request's agent becomes a row of the batch (``PredictorInfo`` gives ``dt``
   backward difference, held from the last step that moved at least ``MIN_DISPLACEMENT`` (a standing agent keeps
   the heading it arrived with), back-filled before the first such step, and 0 when the agent never moves.
 
-Samples come back ``[B, N, K, T_f, 3]`` and leave as nested lists in the request's frame, rounded to
-``OUTPUT_DECIMALS`` decimals (10 micrometres; float32 inference is not more precise than that at 100 m).
+Samples come back ``[B, N, K, T_f, 3]`` and leave as one float64 array ``[K, T_f, 3]`` per agent in the request's
+frame, rounded to ``OUTPUT_DECIMALS`` decimals (10 micrometres; float32 inference is not more precise than that at
+100 m); the route serialises the arrays with orjson, which writes numpy arrays natively (nested Python lists cost
+as much as the forward pass of the model: measured with py-spy on the 32-vehicle benchmark request).
 """
 
 from __future__ import annotations
@@ -161,7 +163,8 @@ def samples_to_scenes(
     """Nest ``samples`` [B, N, K, T_f, 3] per scene and agent, in request order.
 
     Returns:
-        One ``ScenePrediction``-shaped dict per scene, or ``None`` when a real agent's samples are not finite.
+        One ``ScenePrediction``-shaped dict per scene (``samples``: a C-contiguous float64 array [K, T_f, 3] per
+        agent), or ``None`` when a real agent's samples are not finite.
     """
     b = len(scenes)
     if samples.dim() != 5 or samples.shape[0] != b or samples.shape[-1] != 3:
@@ -170,11 +173,11 @@ def samples_to_scenes(
     real = samples[agent_mask]  # [A, K, T_f, 3]
     if not bool(torch.isfinite(real).all()):
         return None
-    nested = real.double().round(decimals=OUTPUT_DECIMALS).tolist()  # [A][K][T_f][3]
+    rounded = np.round(real.cpu().numpy().astype(np.float64), OUTPUT_DECIMALS)  # [A, K, T_f, 3], C-contiguous
     out: list[dict[str, Any]] = []
     offset = 0
     for scene, count, used in zip(scenes, converted.num_agents, converted.context_used, strict=True):
-        agents = [{"agent_id": agent.agent_id, "samples": nested[offset + i]} for i, agent in enumerate(scene.agents)]
+        agents = [{"agent_id": agent.agent_id, "samples": rounded[offset + i]} for i, agent in enumerate(scene.agents)]
         offset += count
         out.append({"scene_id": scene.scene_id, "context_used": used, "agents": agents})
     return out

@@ -1,5 +1,8 @@
 """The ASGI middleware in front of every route: bearer-token auth, the body-size limit, request metrics.
 
+Every response carries ``Server-Timing: app;dur=MS``: the milliseconds from the request reaching the app to the
+response starting (so a client can tell the service's time from the network's and its own queueing).
+
 Pure ASGI (no ``BaseHTTPMiddleware``) so streamed bodies are counted as they arrive: a ``Content-Length`` over
 the limit is refused before reading; a body without one (chunked) is read up to the limit and refused past it.
 """
@@ -64,6 +67,8 @@ class ServiceMiddleware:
             nonlocal status
             if message["type"] == "http.response.start":
                 status = message["status"]
+                timing = f"app;dur={(time.perf_counter() - start) * 1000:.1f}".encode()
+                message = {**message, "headers": [*message.get("headers", []), (b"server-timing", timing)]}
             await send(message)
 
         is_predict = path == "/predict"

@@ -47,6 +47,9 @@ class Settings(BaseSettings):
             ``Authorization: Bearer <token>``.
         torch_threads: ``torch.set_num_threads`` for the inference thread (0: torch's default).
         graceful_timeout_s: how long shutdown waits for in-flight requests, seconds.
+        keep_alive_s: how long an idle HTTP/1.1 connection stays open, seconds. Longer than a client's own
+            keep-alive expiry (httpx: 5 s), so the server never closes a connection a client is about to reuse
+            (uvicorn's default of 5 s races httpx's: the client then reads a closed socket).
     """
 
     model_config = SettingsConfigDict(env_prefix="WAGDAT_", frozen=True, extra="ignore")
@@ -70,6 +73,7 @@ class Settings(BaseSettings):
     api_token: SecretStr | None = None
     torch_threads: Annotated[int, Field(ge=0, le=1024)] = 0
     graceful_timeout_s: Annotated[int, Field(ge=1)] = 30
+    keep_alive_s: Annotated[int, Field(ge=1)] = 75
 
     @field_validator("api_token", mode="before")
     @classmethod

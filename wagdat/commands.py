@@ -2,13 +2,78 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import typer
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
-    """Add ``train`` and ``evaluate`` to the root app."""
+    """Add ``train`` and ``evaluate`` to the root app, and the ``pedestrians`` group."""
+    peds = typer.Typer(help="ETH/UCY: train the leave-one-scene-out folds, evaluate them (Table 1).")
+    app.add_typer(peds, name="pedestrians", no_args_is_help=True)
+
+    @peds.command("train")
+    def pedestrians_train(
+        root: Path = typer.Option(Path("../shared/data/eth_ucy"), "--root", help="The ETH/UCY folder (read only)."),
+        data_dir: Path = typer.Option(Path("data/eth_ucy"), "--data", help="Converted datasets (made if missing)."),
+        out: Path = typer.Option(Path("runs/pedestrians"), "--out", help="OUT/<fold>/<model>/ and OUT/logs/."),
+        folds: str = typer.Option("all", "--folds", help="Comma-separated folds (eth,hotel,univ,zara1,zara2)."),
+        models: str = typer.Option("all", "--models", help="Runs: wagdat,wagdat-tc,mm-mlp,p-lstm,s-lstm,s-gan."),
+        jobs: int = typer.Option(2, "--jobs", help="Runs at a time (each its own process)."),
+        threads: int = typer.Option(1, "--threads", help="torch threads per run."),
+        device: str = typer.Option("auto", "--device", help="auto (a GPU when present), cpu or cuda."),
+    ) -> None:
+        """Train every fold's models (resumable: finished runs are skipped, interrupted ones resumed)."""
+        from wagdat.data.eth_ucy import FOLDS
+        from wagdat.errors import UserError
+        from wagdat.pedestrians import FOLD_CONFIGS, parse_list, train_folds
+
+        start = time.perf_counter()
+        summary = train_folds(
+            root,
+            data_dir,
+            out,
+            parse_list(folds, FOLDS, "--folds"),
+            parse_list(models, list(FOLD_CONFIGS), "--models"),
+            jobs,
+            device,
+            threads,
+        )
+        for r in sorted(summary["runs"], key=lambda r: (r["fold"], r["model"])):
+            typer.echo(f"{r['fold']:>6} {r['model']:<7} exit {r['rc']} in {r['seconds'] / 60:.1f} min")
+        typer.echo(f"wall time {(time.perf_counter() - start) / 60:.1f} min; outputs in {out}")
+        if summary["failed"]:
+            raise UserError("failed: " + "; ".join(summary["failed"]))
+
+    @peds.command("evaluate")
+    def pedestrians_evaluate(
+        data_dir: Path = typer.Option(Path("data/eth_ucy"), "--data", help="Converted datasets."),
+        runs: Path = typer.Option(Path("runs/pedestrians"), "--runs", help="The output of `pedestrians train`."),
+        out: Path = typer.Option(Path("runs/pedestrians/eval"), "--out", help="results.json, table.md, OUT/<fold>/."),
+        folds: str = typer.Option("all", "--folds", help="Comma-separated folds."),
+        models: str = typer.Option("all", "--models", help="Trained models to score."),
+        baselines: str = typer.Option("cvm,cvm-s,lr", "--baselines", help="Builtin baselines."),
+        seed: int = typer.Option(0, "--seed", help="Seeds every predictor's samples."),
+        batch_size: int = typer.Option(16, "--batch-size", help="Scenes per batch."),
+        device: str = typer.Option("cpu", "--device", help="auto, cpu or cuda."),
+    ) -> None:
+        """Score every fold's test scene; print and write the Table 1 layout."""
+        from wagdat.data.eth_ucy import FOLDS
+        from wagdat.pedestrians import BUILTIN_BASELINES, FOLD_CONFIGS, evaluate_folds, format_table1, parse_list
+
+        report = evaluate_folds(
+            data_dir,
+            runs,
+            out,
+            parse_list(folds, FOLDS, "--folds"),
+            parse_list(models, list(FOLD_CONFIGS), "--models"),
+            parse_list(baselines, BUILTIN_BASELINES, "--baselines") if baselines.strip() else [],
+            seed,
+            batch_size,
+            device,
+        )
+        typer.echo(format_table1(report))
 
     @app.command("train")
     def train_command(

@@ -33,6 +33,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 from torch import Tensor, nn
 from tqdm import tqdm
@@ -98,6 +99,8 @@ class TrainSettings:
         max_train_minutes: wall-clock budget for the whole run in minutes (0: none); when reached, the epoch
             ends early, is validated and saved, and training stops.
         num_workers: DataLoader worker processes (0: collate in the training process).
+        bucket_pool_batches: batches per size-sorted pool of ``SizeBucketBatchSampler`` (each training batch
+            holds scenes of similar agent count, so it pads less); 0: plain shuffled batches.
     """
 
     lr: float = 1e-3
@@ -115,6 +118,7 @@ class TrainSettings:
     grad_clip: float = 5.0
     max_train_minutes: float = 0.0
     num_workers: int = 0
+    bucket_pool_batches: int = 50
 
     def __post_init__(self) -> None:
         positive = ("lr", "batch_size", "epochs", "val_k", "val_every", "threads")
@@ -130,6 +134,7 @@ class TrainSettings:
             "grad_clip",
             "max_train_minutes",
             "num_workers",
+            "bucket_pool_batches",
         )
         for name in non_negative:
             if not getattr(self, name) >= 0:
@@ -528,6 +533,16 @@ def _subset_indices(n: int, limit: int, seed: int) -> list[int]:
     return sorted(torch.randperm(n, generator=g)[:limit].tolist())
 
 
+def _scene_sizes(dataset: torch.utils.data.Dataset) -> np.ndarray | None:
+    """Agents per scene of a ``SceneDataset`` (or a ``Subset`` of one); ``None`` for other datasets."""
+    if isinstance(dataset, torch.utils.data.Subset):
+        inner = _scene_sizes(dataset.dataset)
+        return None if inner is None else inner[np.asarray(dataset.indices, dtype=np.int64)]
+    scenes = getattr(dataset, "scenes", None)
+    offsets = getattr(scenes, "scene_offsets", None)
+    return None if offsets is None else np.diff(np.asarray(offsets))
+
+
 def _make_loader(
     dataset: torch.utils.data.Dataset,
     collate: Any,
@@ -536,9 +551,21 @@ def _make_loader(
     seed: int,
     dist: DistInfo,
     num_workers: int,
-) -> tuple[torch.utils.data.DataLoader, torch.utils.data.Sampler | None]:
-    sampler = None
+    bucket_pool_batches: int = 0,
+) -> tuple[torch.utils.data.DataLoader, Any]:
     generator = torch.Generator().manual_seed(seed)
+    sizes = _scene_sizes(dataset) if shuffle and bucket_pool_batches > 0 else None
+    if sizes is not None:
+        from wagdat.data.sampling import SizeBucketBatchSampler
+
+        batch_sampler = SizeBucketBatchSampler(
+            sizes, batch_size, True, seed, bucket_pool_batches, dist.rank, dist.world_size
+        )
+        loader = torch.utils.data.DataLoader(
+            dataset, batch_sampler=batch_sampler, collate_fn=collate, num_workers=num_workers, generator=generator
+        )
+        return loader, batch_sampler
+    sampler = None
     if dist.enabled:
         sampler = torch.utils.data.distributed.DistributedSampler(
             dataset, num_replicas=dist.world_size, rank=dist.rank, shuffle=shuffle, seed=seed
@@ -673,7 +700,14 @@ def train(
     val_ds = torch.utils.data.Subset(val_ds, val_idx) if len(val_idx) < len(val_ds) else val_ds
 
     train_loader, train_sampler = _make_loader(
-        train_ds, train_collate, settings.batch_size, True, settings.seed, dist, settings.num_workers
+        train_ds,
+        train_collate,
+        settings.batch_size,
+        True,
+        settings.seed,
+        dist,
+        settings.num_workers,
+        settings.bucket_pool_batches,
     )
     val_loader, _ = _make_loader(val_ds, val_collate, settings.batch_size, False, settings.seed, dist, 0)
 

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import json
-
+import orjson
 from fastapi import APIRouter
 from fastapi.responses import Response
 
@@ -102,6 +101,6 @@ async def predict(body: PredictRequest, state: StateDep) -> Response:
         "num_samples": num_samples,
         "scenes": scenes,
     }
-    # Serialised here rather than through the response model: the samples are already plain finite floats, and
-    # validating ~10^5 numbers again would cost more than the forward pass of a small model.
-    return Response(json.dumps(payload, allow_nan=False, separators=(",", ":")), media_type="application/json")
+    # Serialised here rather than through the response model: the samples are finite float64 arrays (checked in
+    # samples_to_scenes), and validating ~10^5 numbers again would cost more than the forward pass of a small model.
+    return Response(orjson.dumps(payload, option=orjson.OPT_SERIALIZE_NUMPY), media_type="application/json")

@@ -85,7 +85,7 @@ def test_padding_across_scenes_and_order() -> None:
     assert out is not None
     assert [s["scene_id"] for s in out] == ["s0", "s1"]
     assert [a["agent_id"] for a in out[1]["agents"]] == ["b", "c"]
-    assert out[1]["agents"][1]["samples"] == [[[7.0] * 3] * 2]
+    assert out[1]["agents"][1]["samples"].tolist() == [[[7.0] * 3] * 2]
     samples[1, 0, 0, 0, 0] = float("inf")
     assert samples_to_scenes(samples, [s0, s1], conv) is None
 

@@ -1,0 +1,50 @@
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wagdat.data.sampling import SizeBucketBatchSampler, padded_pairs
+
+
+def _sizes(n: int = 1000) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    return np.where(rng.random(n) < 0.1, rng.integers(30, 70, n), rng.integers(1, 12, n))
+
+
+def test_every_scene_once_per_epoch_in_batches_of_the_size_asked() -> None:
+    sizes = _sizes()
+    sampler = SizeBucketBatchSampler(sizes, 16, seed=3, pool_batches=10)
+    batches = list(sampler)
+    assert len(batches) == len(sampler)
+    flat = [i for b in batches for i in b]
+    assert sorted(flat) == list(range(len(sizes)))
+    # Only the last batch of each pool of 160 scenes may be short: 1000 = 6 * 160 + 40.
+    assert sum(len(b) < 16 for b in batches) <= 7
+
+
+def test_bucketing_cuts_the_padded_pairs_and_epochs_differ() -> None:
+    sizes = _sizes()
+    plain = list(SizeBucketBatchSampler(sizes, 16, pool_batches=1))
+    bucketed = SizeBucketBatchSampler(sizes, 16, pool_batches=50)
+    first = list(bucketed)
+    assert padded_pairs(first, sizes) * 3 < padded_pairs(plain, sizes)
+    assert list(bucketed) == first  # same epoch, same order
+    bucketed.set_epoch(1)
+    assert list(bucketed) != first
+
+
+def test_ranks_get_disjoint_equal_shares() -> None:
+    sizes = _sizes(999)
+    shares = [list(SizeBucketBatchSampler(sizes, 16, seed=1, rank=r, world_size=2)) for r in (0, 1)]
+    assert len(shares[0]) == len(shares[1]) == len(SizeBucketBatchSampler(sizes, 16, seed=1, rank=0, world_size=2))
+    assert not {i for b in shares[0] for i in b} & {i for b in shares[1] for i in b}
+
+
+def test_no_shuffle_keeps_the_order() -> None:
+    assert list(SizeBucketBatchSampler([3, 1, 2, 5, 4], 2, shuffle=False)) == [[0, 1], [2, 3], [4]]
+
+
+@pytest.mark.parametrize("kwargs", [{"batch_size": 0}, {"pool_batches": 0}, {"rank": 2, "world_size": 2}])
+def test_bad_arguments(kwargs: dict) -> None:
+    with pytest.raises(ValueError):
+        SizeBucketBatchSampler([1, 2], **{"batch_size": 2, **kwargs})

@@ -1,0 +1,154 @@
+"""The ETH/UCY fold runner and table, and the protocol's leakage checks."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from wagdat.data.dataset import Collator, SceneDataset
+from wagdat.data.eth_ucy import FOLDS, build_eth_ucy
+from wagdat.errors import UserError
+from wagdat.model import SocialWaGDAT
+from wagdat.pedestrians import (
+    DONE_FILE,
+    PUBLISHED,
+    evaluate_folds,
+    fold_figures,
+    format_table1,
+    parse_list,
+    train_folds,
+)
+from wagdat.train import open_dataset
+
+FRAMES = 30  # 8 + 12 steps per window: t0 = 7 .. 17, 11 windows per file
+
+
+def _tracks(seed: int) -> dict[int, np.ndarray]:
+    """Four pedestrians walking with random turns: ped id -> [FRAMES, 2] positions (metres)."""
+    rng = np.random.default_rng(seed)
+    out = {}
+    for p in range(1, 5):
+        heading = np.cumsum(rng.normal(0, 0.2, FRAMES)) + rng.uniform(-math.pi, math.pi)
+        steps = 0.5 * np.stack([np.cos(heading), np.sin(heading)], axis=-1)
+        out[p] = rng.uniform(-5, 5, 2) + np.cumsum(steps, axis=0)
+    return out
+
+
+def _write(path: Path, tracks: dict[int, np.ndarray]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rows = [f"{10 * f}\t{p}.0\t{xy[f, 0]:.4f}\t{xy[f, 1]:.4f}\n" for p, xy in tracks.items() for f in range(FRAMES)]
+    path.write_text("".join(rows))
+
+
+def _fake_root(root: Path, folds: tuple[str, ...] = ("eth",)) -> None:
+    for i, fold in enumerate(folds):
+        for j, split in enumerate(("train", "val", "test")):
+            _write(root / fold / split / f"{fold}_{split}.txt", _tracks(10 * i + j))
+    (root / "README.md").write_text("fake")
+
+
+def _model(data) -> SocialWaGDAT:  # noqa: ANN001 - a DatasetBundle-like object
+    torch.manual_seed(0)
+    extra = {"dt": data.dt, "history_steps": data.history_steps, "horizon_steps": data.horizon_steps}
+    return SocialWaGDAT.from_config({"preset": "pedestrians"}, {**extra, "kind": data.kind, "patch_size": 16}).eval()
+
+
+def _predict(model: SocialWaGDAT, batch) -> torch.Tensor:  # noqa: ANN001
+    with torch.inference_mode():
+        return model.predict(batch, 5, generator=torch.Generator().manual_seed(3))
+
+
+def test_changing_a_windows_future_does_not_change_its_prediction(tmp_path: Path) -> None:
+    _fake_root(tmp_path / "a")
+    build_eth_ucy(tmp_path / "a", tmp_path / "out_a", ("eth",))
+    # The same files, except every test position after frame 10 (t0 of window 3) moved by up to a metre.
+    tracks = _tracks(2)
+    rng = np.random.default_rng(7)
+    changed = {p: np.concatenate([xy[:11], xy[11:] + rng.uniform(-1, 1, xy[11:].shape)]) for p, xy in tracks.items()}
+    _fake_root(tmp_path / "b")
+    _write(tmp_path / "b" / "eth" / "test" / "eth_test.txt", changed)
+    build_eth_ucy(tmp_path / "b", tmp_path / "out_b", ("eth",))
+
+    batches = []
+    for out in ("out_a", "out_b"):
+        data = open_dataset(tmp_path / out / "eth")
+        test = SceneDataset(data.split("test"))
+        assert int(test.scenes.t0[3]) == 10
+        batches.append(Collator()([test[3]]))
+    a, b = batches
+    assert torch.equal(a.history, b.history) and torch.equal(a.history_mask, b.history_mask)
+    assert a.future is not None and b.future is not None and not torch.allclose(a.future, b.future)
+    model = _model(open_dataset(tmp_path / "out_a" / "eth"))
+    assert torch.equal(_predict(model, a), _predict(model, b))
+    # The check can fail: the same window with one history point moved predicts differently.
+    moved = a.history.clone()
+    moved[0, 0, -2, :2] += 0.5
+    assert not torch.allclose(_predict(model, a), _predict(model, dataclasses.replace(a, history=moved)))
+
+
+def test_parse_list() -> None:
+    assert parse_list("all", FOLDS, "--folds") == list(FOLDS)
+    assert parse_list(" eth, zara1 ", FOLDS, "--folds") == ["eth", "zara1"]
+    with pytest.raises(UserError, match="--folds: unknown mars"):
+        parse_list("eth,mars", FOLDS, "--folds")
+    with pytest.raises(UserError, match="none given"):
+        parse_list(" , ", FOLDS, "--folds")
+
+
+def _report(models: dict[str, list[tuple[float, float]]], folds=FOLDS) -> dict:  # noqa: ANN001
+    full = {}
+    for i, f in enumerate(folds):
+        res = {
+            m: {"4.8s": {"minADE_20": c[i][0], "minFDE_20": c[i][1], "ADE_1_mean": 1.0, "FDE_1_mean": 2.0}}
+            for m, c in models.items()
+        }
+        full[f] = {"counts": {"scenes": 10 + i, "agents": 20 + i}, "results": res, "versions": {}}
+    return {"folds": full, "k": 20, "models": list(models)}
+
+
+def test_table1_means_and_published_columns() -> None:
+    cells = [(0.1, 0.2), (0.2, 0.4), (0.3, 0.6), (0.4, 0.8), (0.5, 1.0)]
+    report = _report({"wagdat": cells, "cvm": [(1.0, 2.0)] * 5})
+    figs = fold_figures(report, "wagdat", "minADE_20", "minFDE_20")
+    assert figs[-1] == pytest.approx((0.3, 0.6))
+    table = format_table1(report)
+    assert "| AVG | 0.30/0.60 | 1.00/2.00 | 0.58/1.18 | 0.44/0.84 | 0.19/0.41 | 0.23/0.39 |" in table
+    assert all(name in table for name in PUBLISHED)
+    assert "| ZARA2 | 14 | 24 |" in table
+    # Two folds only: no mean row, no published columns (they are five-scene figures).
+    partial = format_table1(_report({"wagdat": cells[:2]}, folds=("eth", "hotel")))
+    assert "AVG" not in partial and "(published)" not in partial
+
+
+def test_train_and_evaluate_one_fold_end_to_end(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _fake_root(tmp_path / "root")
+    tiny = tmp_path / "tiny.toml"
+    tiny.write_text(
+        '[model]\nname = "mm-mlp"\n[train]\nepochs = 1\nbatch_size = 4\nthreads = 1\n[data]\ncontext = "off"\n'
+    )
+    monkeypatch.setattr("wagdat.pedestrians.config_path", lambda model: tiny)
+    runs = tmp_path / "runs"
+    summary = train_folds(tmp_path / "root", tmp_path / "data", runs, ["eth"], ["mm-mlp"], jobs=1, device="cpu")
+    assert summary["failed"] == [] and [r["rc"] for r in summary["runs"]] == [0]
+    assert (runs / "eth" / "mm-mlp" / "best.pt").exists()
+    assert json.loads((runs / "eth" / "mm-mlp" / DONE_FILE).read_text())["model"] == "mm-mlp"
+    assert "epoch 1" in (runs / "logs" / "eth-mm-mlp.log").read_text()
+    # Finished runs are skipped.
+    again = train_folds(tmp_path / "root", tmp_path / "data", runs, ["eth"], ["mm-mlp"], jobs=1, device="cpu")
+    assert again["runs"] == []
+
+    report = evaluate_folds(tmp_path / "data", runs, tmp_path / "eval", ["eth"], ["mm-mlp"], ["cvm"])
+    fold = report["folds"]["eth"]
+    assert fold["counts"] == {"scenes": 11, "agents": 44}
+    for name in ("mm-mlp", "cvm"):
+        ade = fold["results"][name]["4.8s"]["minADE_20"]
+        assert math.isfinite(ade) and ade > 0
+    assert (tmp_path / "eval" / "table.md").read_text().startswith("ADE/FDE in metres")
+    with pytest.raises(UserError, match="missing"):
+        evaluate_folds(tmp_path / "data", runs, tmp_path / "eval2", ["eth"], ["s-gan"], [])

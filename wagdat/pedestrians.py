@@ -1,0 +1,263 @@
+"""ETH/UCY, leave-one-scene-out: train every fold's models, evaluate them, lay the figures out like Table 1.
+
+``wagdat pedestrians train`` converts the benchmark (``wagdat data eth-ucy``) when its dataset folder is missing,
+then trains each (fold, model) pair in its own ``wagdat train`` process, ``--jobs`` at a time (one torch thread
+each on a CPU; ``--device auto`` uses a GPU where one is present). Runs are resumable: a pair that finished has a
+``done.json`` beside its checkpoints and is skipped; one that was interrupted continues with ``--resume`` (its
+time budget counts across resumes). Each process logs to ``OUT/logs/FOLD-MODEL.log``; a progress bar counts the
+finished pairs.
+
+``wagdat pedestrians evaluate`` scores each fold's test scene with ``wagdat.evaluate`` (best-of-20 per agent,
+the ADE-best sample's FDE, K = 1 at the prior's mean, KDE-NLL, cross-collision) for the trained models and the
+builtin baselines, with no context map (a test scene never has one: maps come from the fold's training files),
+and writes ``results.json`` and ``table.md``: rows = scenes and their mean, columns = models, our figures beside
+the published ones (labelled as published).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from wagdat.data.eth_ucy import FOLDS
+from wagdat.errors import UserError
+from wagdat.io import atomic_write_json, atomic_write_text
+
+logger = logging.getLogger(__name__)
+
+# run name -> its training config (in wagdat/configs); "wagdat" is the shipped variant T, "wagdat-tc" the T+C
+# ablation (same budget).
+FOLD_CONFIGS = {
+    "wagdat": "pedestrians.toml",
+    "wagdat-tc": "pedestrians_TC.toml",
+    "mm-mlp": "pedestrians_mm_mlp.toml",
+    "p-lstm": "pedestrians_p_lstm.toml",
+    "s-lstm": "pedestrians_s_lstm.toml",
+    "s-gan": "pedestrians_s_gan.toml",
+}
+BUILTIN_BASELINES = ("cvm", "cvm-s", "lr")
+DONE_FILE = "done.json"
+K = 20
+FULL_HORIZON = "4.8s"
+
+# Published best-of-20 ADE/FDE (metres) per scene: eth, hotel, univ, zara1, zara2, and their mean.
+PUBLISHED: dict[str, tuple[tuple[float, float], ...]] = {
+    "Social-GAN (published)": ((0.81, 1.52), (0.72, 1.61), (0.60, 1.26), (0.34, 0.69), (0.42, 0.84), (0.58, 1.18)),
+    "Social-WaGDAT (published)": ((0.52, 0.91), (0.61, 0.87), (0.43, 1.12), (0.33, 0.62), (0.32, 0.70), (0.44, 0.84)),
+    "Trajectron++ (published)": ((0.39, 0.83), (0.12, 0.21), (0.20, 0.44), (0.15, 0.33), (0.11, 0.25), (0.19, 0.41)),
+    "AgentFormer (published)": ((0.45, 0.75), (0.14, 0.22), (0.25, 0.45), (0.18, 0.30), (0.14, 0.24), (0.23, 0.39)),
+}
+
+
+def config_path(model: str) -> Path:
+    """The shipped training config of ``model`` for a pedestrian fold."""
+    if model not in FOLD_CONFIGS:
+        raise UserError(f"unknown pedestrian model {model!r} (known: {', '.join(FOLD_CONFIGS)})")
+    return Path(str(resources.files("wagdat") / "configs" / FOLD_CONFIGS[model]))
+
+
+def parse_list(text: str, known: Sequence[str], what: str) -> list[str]:
+    """``"a,b"`` -> ``["a", "b"]``, every item checked against ``known`` (``"all"``: all of them)."""
+    if text.strip() == "all":
+        return list(known)
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [t for t in items if t not in known]
+    if bad or not items:
+        raise UserError(f"{what}: unknown {', '.join(bad) or '(none given)'} (known: {', '.join(known)}, or all)")
+    return items
+
+
+@dataclass(frozen=True)
+class FoldRun:
+    fold: str
+    model: str
+    out: Path
+    log: Path
+
+    @property
+    def done(self) -> bool:
+        return (self.out / DONE_FILE).exists()
+
+
+def ensure_dataset(root: Path, data_dir: Path, folds: Sequence[str]) -> None:
+    """Convert the benchmark into ``data_dir`` unless every fold's dataset is there."""
+    if all((data_dir / f / "meta.json").exists() for f in folds):
+        return
+    if not root.is_dir():
+        raise UserError(f"--root {root}: not a directory (the ETH/UCY benchmark, e.g. ../shared/data/eth_ucy)")
+    from wagdat.data.eth_ucy import build_eth_ucy
+
+    logger.info("converting %s into %s", root, data_dir)
+    build_eth_ucy(root, data_dir, tuple(folds))
+
+
+def _train_one(run: FoldRun, data_dir: Path, device: str, threads: int) -> tuple[FoldRun, int, float]:
+    cmd = [sys.executable, "-m", "wagdat.cli", "train", "--dataset", str(data_dir / run.fold), "--out", str(run.out)]
+    if (run.out / "last.pt").exists() and (run.out / "train_state.pt").exists():
+        cmd.append("--resume")
+    else:
+        cmd += ["--config", str(config_path(run.model))]
+    cmd += ["--device", device, "--threads", str(threads)]
+    env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads)}
+    run.log.parent.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    with run.log.open("ab") as log:
+        log.write(f"\n$ {' '.join(cmd)}\n".encode())
+        log.flush()
+        rc = subprocess.call(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+    seconds = time.perf_counter() - start
+    if rc == 0:
+        atomic_write_json(run.out / DONE_FILE, {"fold": run.fold, "model": run.model, "seconds": seconds})
+    return run, rc, seconds
+
+
+def train_folds(
+    root: Path,
+    data_dir: Path,
+    out: Path,
+    folds: Sequence[str] = FOLDS,
+    models: Sequence[str] = tuple(FOLD_CONFIGS),
+    jobs: int = 2,
+    device: str = "auto",
+    threads: int = 1,
+) -> dict[str, Any]:
+    """Train every (fold, model) pair not yet done; returns ``{"runs": [...], "failed": [...]}``."""
+    if jobs < 1 or threads < 1:
+        raise UserError(f"--jobs and --threads must be >= 1, got {jobs}, {threads}")
+    for m in models:
+        config_path(m)
+    ensure_dataset(root, data_dir, folds)
+    runs = [FoldRun(f, m, out / f / m, out / "logs" / f"{f}-{m}.log") for f in folds for m in models]
+    todo = [r for r in runs if not r.done]
+    if len(todo) < len(runs):
+        logger.info("%d of %d runs already done (their %s): skipped", len(runs) - len(todo), len(runs), DONE_FILE)
+    # The long runs (FOLD_CONFIGS lists them first) start first, so the pool's last minutes are not one long run.
+    order = list(FOLD_CONFIGS)
+    todo.sort(key=lambda r: (order.index(r.model), list(folds).index(r.fold)))
+    records: list[dict[str, Any]] = []
+    failed: list[str] = []
+    with ThreadPoolExecutor(max_workers=jobs) as pool, tqdm(total=len(todo), desc="fold runs", unit="run") as bar:
+        futures = [pool.submit(_train_one, r, data_dir, device, threads) for r in todo]
+        for fut in as_completed(futures):
+            run, rc, seconds = fut.result()
+            records.append({"fold": run.fold, "model": run.model, "rc": rc, "seconds": round(seconds, 1)})
+            if rc != 0:
+                failed.append(f"{run.fold}/{run.model} (exit {rc}, see {run.log})")
+            bar.set_postfix_str(f"last: {run.fold}/{run.model} {seconds / 60:.1f} min")
+            bar.update()
+    return {"runs": records, "failed": failed}
+
+
+def evaluate_folds(
+    data_dir: Path,
+    runs_dir: Path,
+    out: Path,
+    folds: Sequence[str] = FOLDS,
+    models: Sequence[str] = tuple(FOLD_CONFIGS),
+    baselines: Sequence[str] = BUILTIN_BASELINES,
+    seed: int = 0,
+    batch_size: int = 16,
+    device: str = "cpu",
+    checkpoint_name: str = "best.pt",
+) -> dict[str, Any]:
+    """Evaluate each fold's test scene; write ``out/FOLD/`` (the evaluator's own outputs), results.json, table.md."""
+    from wagdat.evaluate import EvalSettings, evaluate
+
+    report: dict[str, Any] = {"folds": {}, "k": K, "models": [*models, *baselines]}
+    for fold in folds:
+        checkpoints = []
+        for m in models:
+            path = runs_dir / fold / m / checkpoint_name
+            if not path.exists():
+                raise UserError(f"{path}: missing (train it with `wagdat pedestrians train --folds {fold}`)")
+            checkpoints.append(path)
+        settings = EvalSettings(k=K, seed=seed, batch_size=batch_size, no_context=True, device=device)
+        result = evaluate(checkpoints, data_dir / fold, out / fold, list(baselines), settings)
+        # The evaluator labels two checkpoints of one model class apart by their folder: map labels back to runs.
+        run_of = {str(path): m for path, m in zip(checkpoints, models, strict=True)}
+        key = {label: run_of.get(str(info["source"]), label) for label, info in result["models"].items()}
+        report["folds"][fold] = {
+            "counts": result["counts"]["all"],
+            "results": {key[label]: per["all"] for label, per in result["results"].items()},
+            "versions": {key[label]: info["version"] for label, info in result["models"].items()},
+        }
+    atomic_write_json(out / "results.json", report)
+    atomic_write_text(out / "table.md", format_table1(report))
+    return report
+
+
+def _cell(fig: dict[str, Any] | None, ade: str, fde: str) -> tuple[float, float]:
+    if fig is None:
+        return math.nan, math.nan
+    a, f = fig.get(ade), fig.get(fde)
+    return (math.nan if a is None else float(a)), (math.nan if f is None else float(f))
+
+
+def fold_figures(report: dict[str, Any], model: str, ade: str, fde: str) -> list[tuple[float, float]]:
+    """Per fold (in ``FOLDS`` order, those present) ``(ADE, FDE)`` of ``model`` at 4.8 s, then their mean."""
+    cells = [
+        _cell(report["folds"][f]["results"].get(model, {}).get(FULL_HORIZON), ade, fde)
+        for f in FOLDS
+        if f in report["folds"]
+    ]
+    if len(cells) == len(FOLDS):
+        cells.append((sum(c[0] for c in cells) / len(cells), sum(c[1] for c in cells) / len(cells)))
+    return cells
+
+
+def format_table1(report: dict[str, Any]) -> str:
+    """The paper's Table 1 layout: scenes as rows, models as columns, cells ``ADE/FDE`` in metres."""
+    folds = [f for f in FOLDS if f in report["folds"]]
+    rows = [f.upper() for f in folds] + (["AVG"] if len(folds) == len(FOLDS) else [])
+    k = report["k"]
+
+    def fmt(c: tuple[float, float]) -> str:
+        return "-" if not all(math.isfinite(v) for v in c) else f"{c[0]:.2f}/{c[1]:.2f}"
+
+    def table(title: str, ade: str, fde: str, published: bool) -> list[str]:
+        cols = list(report["models"])
+        cells = {m: fold_figures(report, m, ade, fde) for m in cols}
+        names = cols + (list(PUBLISHED) if published and len(folds) == len(FOLDS) else [])
+        lines = [f"### {title}", "", "| scene | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+        for i, row in enumerate(rows):
+            ours = [fmt(cells[m][i]) for m in cols]
+            pub = [fmt(PUBLISHED[p][i]) for p in names[len(cols) :]]
+            lines.append(f"| {row} | " + " | ".join(ours + pub) + " |")
+        return [*lines, ""]
+
+    out = [
+        f"ADE/FDE in metres at 4.8 s (12 steps of 0.4 s after 8 observed), test scene of each leave-one-out fold, "
+        f"no context map at test time. Deterministic baselines (cvm, lr) give one trajectory for all {k} samples.",
+        "",
+        *table(f"Best-of-{k} per agent (FDE of the ADE-best sample)", f"minADE_{k}", f"minFDE_{k}", True),
+        *table("One sample (K = 1, the latent prior's mean)", "ADE_1_mean", "FDE_1_mean", False),
+        "### KDE-NLL (nats, lower is better) and cross-collision rate of the samples",
+        "",
+        "| scene | " + " | ".join(report["models"]) + " |",
+        "|---|" + "---|" * len(report["models"]),
+    ]
+    for f in folds:
+        res = report["folds"][f]["results"]
+        cells = []
+        for m in report["models"]:
+            r = res.get(m, {})
+            nll, coll = r.get(FULL_HORIZON, {}).get("kde_nll"), r.get("full", {}).get("cross_collision_rate")
+            cells.append(f"{'-' if nll is None else f'{nll:.2f}'} / {'-' if coll is None else f'{coll:.4f}'}")
+        out.append(f"| {f.upper()} | " + " | ".join(cells) + " |")
+    out += ["", "| scene | test windows | pedestrian-windows scored |", "|---|---|---|"]
+    for f in folds:
+        c = report["folds"][f]["counts"]
+        out.append(f"| {f.upper()} | {c['scenes']} | {c['agents']} |")
+    return "\n".join(out) + "\n"
