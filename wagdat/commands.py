@@ -46,6 +46,21 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         if summary["failed"]:
             raise UserError("failed: " + "; ".join(summary["failed"]))
 
+    @peds.command("export")
+    def pedestrians_export(
+        runs: Path = typer.Option(Path("runs/pedestrians"), "--runs", help="The output of `pedestrians train`."),
+        models_dir: Path = typer.Option(Path("models"), "--models-dir", help="Where the service finds models."),
+        folds: str = typer.Option("all", "--folds", help="Comma-separated folds."),
+        run: str = typer.Option("wagdat", "--run", help="Which trained run to ship."),
+    ) -> None:
+        """Ship each fold's model as MODELS_DIR/wagdat-ped-FOLD.pt (served under that name)."""
+        from wagdat.data.eth_ucy import FOLDS
+        from wagdat.pedestrians import FOLD_CONFIGS, export_models, parse_list
+
+        parse_list(run, list(FOLD_CONFIGS), "--run")
+        for path in export_models(runs, models_dir, parse_list(folds, FOLDS, "--folds"), run):
+            typer.echo(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+
     @peds.command("evaluate")
     def pedestrians_evaluate(
         data_dir: Path = typer.Option(Path("data/eth_ucy"), "--data", help="Converted datasets."),

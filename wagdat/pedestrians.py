@@ -16,6 +16,7 @@ the published ones (labelled as published).
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -183,8 +184,12 @@ def evaluate_folds(
             if not path.exists():
                 raise UserError(f"{path}: missing (train it with `wagdat pedestrians train --folds {fold}`)")
             checkpoints.append(path)
-        settings = EvalSettings(k=K, seed=seed, batch_size=batch_size, no_context=True, device=device)
-        result = evaluate(checkpoints, data_dir / fold, out / fold, list(baselines), settings)
+        result = _reusable(out / fold / "results.json", checkpoints, baselines, seed)
+        if result is None:
+            settings = EvalSettings(k=K, seed=seed, batch_size=batch_size, no_context=True, device=device)
+            result = evaluate(checkpoints, data_dir / fold, out / fold, list(baselines), settings)
+        else:
+            logger.info("%s: reusing %s (same checkpoints, baselines and seed)", fold, out / fold / "results.json")
         # The evaluator labels two checkpoints of one model class apart by their folder: map labels back to runs.
         run_of = {str(path): m for path, m in zip(checkpoints, models, strict=True)}
         key = {label: run_of.get(str(info["source"]), label) for label, info in result["models"].items()}
@@ -196,6 +201,59 @@ def evaluate_folds(
     atomic_write_json(out / "results.json", report)
     atomic_write_text(out / "table.md", format_table1(report))
     return report
+
+
+def export_models(
+    runs_dir: Path, models_dir: Path, folds: Sequence[str] = FOLDS, run: str = "wagdat", prefix: str = "wagdat-ped"
+) -> list[Path]:
+    """Copy each fold's ``best.pt`` of ``run`` to ``models_dir/PREFIX-FOLD.pt`` (atomically), after loading it.
+
+    The service serves every ``*.pt`` of its model directory under the file's stem, so these become the models
+    ``wagdat-ped-eth`` ... ``wagdat-ped-zara2``, each trained without its own scene.
+    """
+    from wagdat.checkpoint import load_predictor
+    from wagdat.io import atomic_write_bytes
+
+    out = []
+    for fold in folds:
+        src = runs_dir / fold / run / "best.pt"
+        if not src.exists():
+            raise UserError(f"{src}: missing (train it with `wagdat pedestrians train --folds {fold} --models {run}`)")
+        info = load_predictor(src).info  # a checkpoint that does not load is not shipped
+        if info.kind != "pedestrian":
+            raise UserError(f"{src}: a {info.kind} model, not a pedestrian one")
+        dst = models_dir / f"{prefix}-{fold}.pt"
+        atomic_write_bytes(dst, src.read_bytes())
+        out.append(dst)
+    return out
+
+
+def _reusable(path: Path, checkpoints: Sequence[Path], baselines: Sequence[str], seed: int) -> dict[str, Any] | None:
+    """A fold's earlier ``results.json`` when it scored exactly these checkpoint files (by content hash), the same
+    baselines and seed, without a map; else ``None``. Lets several processes evaluate disjoint folds into one
+    output folder, and a rerun skip what is done."""
+    if not path.exists():
+        return None
+    from wagdat.checkpoint import content_hash
+
+    try:
+        old = json.loads(path.read_text())
+        models = old["models"].items()
+        stored = {str(info["source"]): info["version"] for _, info in models if info["source"] != "builtin"}
+        stored_builtins = sorted(label for label, info in models if info["source"] == "builtin")
+        settings = old["settings"]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        return None
+    same = stored == {str(p): content_hash(p.read_bytes()) for p in checkpoints}
+    if (
+        not same
+        or stored_builtins != sorted(baselines)
+        or settings.get("seed") != seed
+        or settings.get("k") != K
+        or not settings.get("no_context")
+    ):
+        return None
+    return old
 
 
 def _cell(fig: dict[str, Any] | None, ade: str, fde: str) -> tuple[float, float]:

@@ -19,6 +19,7 @@ from wagdat.pedestrians import (
     DONE_FILE,
     PUBLISHED,
     evaluate_folds,
+    export_models,
     fold_figures,
     format_table1,
     parse_list,
@@ -150,5 +151,22 @@ def test_train_and_evaluate_one_fold_end_to_end(tmp_path: Path, monkeypatch: pyt
         ade = fold["results"][name]["4.8s"]["minADE_20"]
         assert math.isfinite(ade) and ade > 0
     assert (tmp_path / "eval" / "table.md").read_text().startswith("ADE/FDE in metres")
+    # A rerun reuses the fold's results while the checkpoint is the same file; a changed one is scored again.
+    fold_results = tmp_path / "eval" / "eth" / "results.json"
+    before = fold_results.stat().st_mtime_ns
+    assert evaluate_folds(tmp_path / "data", runs, tmp_path / "eval", ["eth"], ["mm-mlp"], ["cvm"]) == report
+    assert fold_results.stat().st_mtime_ns == before
+    evaluate_folds(tmp_path / "data", runs, tmp_path / "eval", ["eth"], ["mm-mlp"], ["cvm", "lr"])
+    assert fold_results.stat().st_mtime_ns != before
     with pytest.raises(UserError, match="missing"):
         evaluate_folds(tmp_path / "data", runs, tmp_path / "eval2", ["eth"], ["s-gan"], [])
+
+    # Shipped under the fold's name, and served by the service under it.
+    from service.registry import load_registry
+
+    (shipped,) = export_models(runs, tmp_path / "models", ["eth"], run="mm-mlp")
+    assert shipped.name == "wagdat-ped-eth.pt"
+    registry = load_registry(tmp_path / "models", True, "wagdat-ped-eth")
+    assert registry.models["wagdat-ped-eth"].info.kind == "pedestrian"
+    with pytest.raises(UserError, match="missing"):
+        export_models(runs, tmp_path / "models", ["hotel"])
