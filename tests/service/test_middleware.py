@@ -60,3 +60,10 @@ async def test_body_over_limit_is_413_by_header_and_by_stream(tmp_path: Any, fak
     assert small.status_code == 200
     assert 'wagdat_rejected_total{reason="body_too_large"} 2.0' in metrics
     assert 'wagdat_errors_total{route="/predict",status="413"} 2.0' in metrics
+
+
+async def test_every_answer_carries_the_services_own_time(tmp_path: Any, fake: FakeCVM) -> None:
+    async with client_for(Settings(model_dir=tmp_path), make_registry(fake)) as c:
+        for r in (await c.post("/predict", json=OK_BODY), await c.get("/healthz"), await c.post("/predict", json={})):
+            name, _, ms = r.headers["server-timing"].partition(";dur=")
+            assert name == "app" and float(ms) >= 0.0, r.headers["server-timing"]
