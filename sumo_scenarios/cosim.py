@@ -57,7 +57,7 @@ CONTRACT_MAX_SCENES = 256
 CONTRACT_MAX_AGENTS = 256
 CONTRACT_MAX_SAMPLES = 100
 # Header the service may set with its own processing time (seconds).
-PROCESS_TIME_HEADER = "x-process-time"
+SERVER_TIMING_HEADER = "server-timing"  # the service sends "app;dur=MS"
 # A 503's Retry-After is honoured up to this many seconds: the simulation should not stall much longer.
 MAX_RETRY_AFTER_S = 5.0
 
@@ -310,7 +310,7 @@ class CallTiming:
 
     Attributes:
         http_s: wall time of the HTTP exchange (all tries, back-off excluded).
-        service_s: the service's own time from ``X-Process-Time``, or ``None`` when it sent none.
+        service_s: the service's own time from ``Server-Timing: app;dur=MS``, or ``None`` when it sent none.
         encode_s, decode_s: JSON encoding of the request, decoding of the response.
         tries: HTTP attempts made.
         bytes_sent, bytes_received: body sizes.
@@ -323,6 +323,20 @@ class CallTiming:
     tries: int = 0
     bytes_sent: int = 0
     bytes_received: int = 0
+
+
+def server_time_s(header: str | None) -> float | None:
+    """Seconds of the ``app`` metric of a ``Server-Timing`` header (``app;dur=12.5`` -> 0.0125), else ``None``."""
+    for metric in (header or "").split(","):
+        name, *params = (p.strip() for p in metric.split(";"))
+        if name != "app":
+            continue
+        for param in params:
+            key, _, value = param.partition("=")
+            if key.strip() == "dur":
+                with contextlib.suppress(ValueError):
+                    return float(value) / 1000.0
+    return None
 
 
 def _error_message(resp: httpx.Response) -> str:
@@ -449,10 +463,7 @@ class ServiceClient:
         resp, timing.http_s, timing.tries = self._send(
             "POST", "/predict", content, self.retries if retries is None else retries
         )
-        header = resp.headers.get(PROCESS_TIME_HEADER)
-        if header is not None:
-            with contextlib.suppress(ValueError):
-                timing.service_s = float(header.rstrip("s"))
+        timing.service_s = server_time_s(resp.headers.get(SERVER_TIMING_HEADER))
         t0 = time.perf_counter()
         raw = resp.content
         timing.bytes_received = len(raw)
@@ -1459,7 +1470,7 @@ class CosimResult:
                 "http_s": model_http,
                 "service_s": model_service,
                 "service_time_source": (
-                    "X-Process-Time header"
+                    "Server-Timing header"
                     if all("service_s" in sc.timing for sc in merged.values() if sc.timing)
                     else f"estimated: HTTP time minus a {self.transport_s * 1e3:.2f} ms round trip"
                 ),

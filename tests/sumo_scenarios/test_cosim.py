@@ -33,6 +33,7 @@ from sumo_scenarios.cosim import (
     parse_seeds,
     run_cosim,
     score_predictions,
+    server_time_s,
     steps_of,
 )
 from sumo_scenarios.cosim_report import format_table, write_report
@@ -205,11 +206,19 @@ def test_client_retries_503_then_succeeds() -> None:
         calls.append(request)
         if len(calls) == 1:
             return httpx.Response(503, headers={"Retry-After": "0"}, json={"detail": "busy"})
-        return httpx.Response(200, json={"scenes": []}, headers={"X-Process-Time": "0.004"})
+        return httpx.Response(200, json={"scenes": []}, headers={"Server-Timing": "app;dur=4.0"})
 
     with ServiceClient("http://svc", transport=httpx.MockTransport(handler), retries=2, backoff_s=0.0) as c:
         body, timing = c.predict({"scenes": []})
     assert body == {"scenes": []} and timing.tries == 2 and timing.service_s == pytest.approx(0.004)
+
+
+@pytest.mark.parametrize(
+    ("header", "seconds"),
+    [("app;dur=12.5", 0.0125), ("db;dur=3, app;desc=x;dur=7", 0.007), ("app", None), ("app;dur=x", None), (None, None)],
+)
+def test_server_timing_header(header: str | None, seconds: float | None) -> None:
+    assert server_time_s(header) == (pytest.approx(seconds) if seconds is not None else None)
 
 
 def test_client_gives_up_and_rejects() -> None:
