@@ -49,6 +49,7 @@ FOLD_CONFIGS = {
     "s-gan": "pedestrians_s_gan.toml",
 }
 BUILTIN_BASELINES = ("cvm", "cvm-s", "lr")
+DISPLAY_NAMES = {"wagdat": "Social-WaGDAT T (shipped)", "wagdat-tc": "Social-WaGDAT T+C"}
 DONE_FILE = "done.json"
 K = 20
 FULL_HORIZON = "4.8s"
@@ -288,7 +289,8 @@ def format_table1(report: dict[str, Any]) -> str:
         cols = list(report["models"])
         cells = {m: fold_figures(report, m, ade, fde) for m in cols}
         names = cols + (list(PUBLISHED) if published and len(folds) == len(FOLDS) else [])
-        lines = [f"### {title}", "", "| scene | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+        header = [DISPLAY_NAMES.get(n, n) for n in names]
+        lines = [f"### {title}", "", "| scene | " + " | ".join(header) + " |", "|---|" + "---|" * len(names)]
         for i, row in enumerate(rows):
             ours = [fmt(cells[m][i]) for m in cols]
             pub = [fmt(PUBLISHED[p][i]) for p in names[len(cols) :]]
@@ -303,7 +305,7 @@ def format_table1(report: dict[str, Any]) -> str:
         *table("One sample (K = 1, the latent prior's mean)", "ADE_1_mean", "FDE_1_mean", False),
         "### KDE-NLL (nats, lower is better) and cross-collision rate of the samples",
         "",
-        "| scene | " + " | ".join(report["models"]) + " |",
+        "| scene | " + " | ".join(DISPLAY_NAMES.get(m, m) for m in report["models"]) + " |",
         "|---|" + "---|" * len(report["models"]),
     ]
     for f in folds:
