@@ -26,7 +26,6 @@ from __future__ import annotations
 import collections
 import concurrent.futures
 import contextlib
-import json
 import logging
 import math
 import multiprocessing
@@ -39,6 +38,7 @@ from typing import Any
 
 import httpx
 import numpy as np
+import orjson
 from tqdm import tqdm
 
 from sumo_scenarios.convert import sumo_to_model
@@ -457,7 +457,8 @@ class ServiceClient:
         """
         timing = CallTiming()
         t0 = time.perf_counter()
-        content = json.dumps(payload, separators=(",", ":")).encode()
+        # orjson: several times faster than json on these bodies of numbers (the client's JSON was 20 % of a run).
+        content = orjson.dumps(payload, option=orjson.OPT_SERIALIZE_NUMPY)
         timing.encode_s = time.perf_counter() - t0
         timing.bytes_sent = len(content)
         resp, timing.http_s, timing.tries = self._send(
@@ -467,7 +468,7 @@ class ServiceClient:
         t0 = time.perf_counter()
         raw = resp.content
         timing.bytes_received = len(raw)
-        body = json.loads(raw)
+        body = orjson.loads(raw)
         timing.decode_s = time.perf_counter() - t0
         return body, timing
 
