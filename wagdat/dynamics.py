@@ -66,12 +66,50 @@ def slip_angle(delta: Tensor, l_f: Tensor, l_r: Tensor) -> Tensor:
     return torch.atan(l_r / (l_f + l_r) * torch.tan(delta))
 
 
-def steering_bound(v: Tensor, l_f: Tensor, l_r: Tensor, max_steer: float, max_lat_accel: float | None) -> Tensor:
-    """``min(max_steer, atan(a_lat_max (l_f + l_r) / v^2))``, radians, ``[...]`` (``max_steer`` if no a_lat_max)."""
-    bound = torch.full_like(v, max_steer)
-    if max_lat_accel is None:
-        return bound
-    return torch.minimum(bound, torch.atan(max_lat_accel * (l_f + l_r) / v.square().clamp(min=1e-6)))
+class _Axles:
+    """Per-vehicle constants of the bicycle equations, computed once per rollout instead of once per sub-step.
+
+    Attributes:
+        slip_ratio: ``l_r / (l_f + l_r)`` (``beta = atan(slip_ratio tan(delta))``).
+        inv_l_r: ``1 / l_r``.
+        lat_limit: ``a_lat_max (l_f + l_r)`` or ``None`` (``|delta| <= atan(lat_limit / v^2)``).
+    """
+
+    __slots__ = ("inv_l_r", "lat_limit", "slip_ratio")
+
+    def __init__(self, l_f: Tensor, l_r: Tensor, max_lat_accel: float | None) -> None:
+        wheelbase = l_f + l_r
+        self.slip_ratio = l_r / wheelbase
+        self.inv_l_r = torch.reciprocal(l_r)
+        self.lat_limit = None if max_lat_accel is None else max_lat_accel * wheelbase
+
+
+def _substep(
+    state: BicycleState, a: Tensor, delta_dot: Tensor, h: float, axles: _Axles, max_steer: float
+) -> BicycleState:
+    """``bicycle_step`` without wrapping psi (the rollout wraps once per step)."""
+    # v' = a; the speed is clipped at zero: vehicles here never reverse, and a negative v would drive the model
+    # backwards along its heading instead of stopping.
+    v_new = torch.clamp(torch.add(state.v, a, alpha=h), min=0.0)
+    v_mid = 0.5 * (state.v + v_new)
+    # delta' = delta_dot, clipped to min(max_steer, atan(a_lat_max (l_f + l_r) / v^2)) at the faster end.
+    if axles.lat_limit is None:
+        delta_new = torch.clamp(torch.add(state.delta, delta_dot, alpha=h), -max_steer, max_steer)
+    else:
+        v_fast = torch.maximum(state.v, v_new)
+        bound = torch.atan(axles.lat_limit / v_fast.square().clamp(min=1e-6)).clamp(max=max_steer)
+        delta_new = torch.clamp(torch.add(state.delta, delta_dot, alpha=h), -bound, bound)
+    # beta = atan(l_r / (l_f + l_r) tan(delta)), at the mid-step steering angle.
+    beta = torch.atan(axles.slip_ratio * torch.tan(0.5 * (state.delta + delta_new)))
+    # psi' = (v / l_r) sin(beta)
+    dpsi = v_mid * axles.inv_l_r * torch.sin(beta) * h
+    # x' = v cos(psi + beta), y' = v sin(psi + beta): the chord of the arc turned by dpsi, along the mid-step
+    # direction psi + dpsi / 2 + beta.
+    chord = v_mid * torch.sinc(dpsi * (0.5 / math.pi)) * h
+    direction = torch.add(state.psi, dpsi, alpha=0.5) + beta
+    x_new = torch.addcmul(state.x, chord, torch.cos(direction))
+    y_new = torch.addcmul(state.y, chord, torch.sin(direction))
+    return BicycleState(x=x_new, y=y_new, psi=state.psi + dpsi, v=v_new, delta=delta_new)
 
 
 def bicycle_step(
@@ -94,26 +132,10 @@ def bicycle_step(
         max_lat_accel: bound of the lateral acceleration, m/s^2 (``None``: only ``max_steer``).
 
     Returns:
-        The state after ``h``.
+        The state after ``h`` (psi wrapped).
     """
-    a, delta_dot = control[..., ACCEL], control[..., STEER_RATE]
-    # v' = a; the speed is clipped at zero: vehicles here never reverse, and a negative v would drive the model
-    # backwards along its heading instead of stopping.
-    v_new = torch.clamp(state.v + a * h, min=0.0)
-    v_mid = 0.5 * (state.v + v_new)
-    # delta' = delta_dot, clipped to its (speed-dependent) bound.
-    bound = steering_bound(torch.maximum(state.v, v_new), l_f, l_r, max_steer, max_lat_accel)
-    delta_new = torch.maximum(torch.minimum(state.delta + delta_dot * h, bound), -bound)
-    # beta = atan(l_r / (l_f + l_r) tan(delta)), at the mid-step steering angle.
-    beta = slip_angle(0.5 * (state.delta + delta_new), l_f, l_r)
-    # psi' = (v / l_r) sin(beta)
-    dpsi = v_mid / l_r * torch.sin(beta) * h
-    psi_mid = state.psi + 0.5 * dpsi
-    # x' = v cos(psi + beta), y' = v sin(psi + beta): the chord of the arc turned by dpsi.
-    chord = v_mid * h * torch.sinc(dpsi / (2 * math.pi))
-    x_new = state.x + chord * torch.cos(psi_mid + beta)
-    y_new = state.y + chord * torch.sin(psi_mid + beta)
-    return BicycleState(x=x_new, y=y_new, psi=wrap_angle(state.psi + dpsi), v=v_new, delta=delta_new)
+    new = _substep(state, control[..., ACCEL], control[..., STEER_RATE], h, _Axles(l_f, l_r, max_lat_accel), max_steer)
+    return BicycleState(x=new.x, y=new.y, psi=wrap_angle(new.psi), v=new.v, delta=new.delta)
 
 
 def rollout_bicycle(
@@ -157,11 +179,14 @@ def rollout_bicycle_states(
 ) -> tuple[Tensor, list[BicycleState]]:
     """Like ``rollout_bicycle`` but returns every step's state: ``(poses [..., T, 3], [state_1..state_T])``."""
     h = dt / substeps
+    axles = _Axles(l_f, l_r, max_lat_accel)
+    accel, steer_rate = controls[..., ACCEL].unbind(-1), controls[..., STEER_RATE].unbind(-1)  # T x [...]
     state = initial
     states: list[BicycleState] = []
-    for t in range(controls.shape[-2]):
+    for a, delta_dot in zip(accel, steer_rate, strict=True):
         for _ in range(substeps):
-            state = bicycle_step(state, controls[..., t, :], h, l_f, l_r, max_steer, max_lat_accel)
+            state = _substep(state, a, delta_dot, h, axles, max_steer)
+        state = BicycleState(x=state.x, y=state.y, psi=wrap_angle(state.psi), v=state.v, delta=state.delta)
         states.append(state)
     poses = torch.stack([torch.stack([s.x, s.y, s.psi], dim=-1) for s in states], dim=-2)
     return poses, states

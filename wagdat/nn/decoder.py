@@ -58,18 +58,19 @@ class _GRUCore(nn.Module):
         times: about twice as fast as ``nn.GRU`` on CPU (measured, forward + backward), identical results.
         """
         g = self.gru
+        hid = self.hidden
         gi_first = torch.addmm(g.bias_ih_l0, x, g.weight_ih_l0.t())  # [M, 3H]
-        h = x.new_zeros(x.shape[0], self.hidden)
+        h = x.new_zeros(x.shape[0], hid)
+        w_hh = g.weight_hh_l0.t()
         outs = []
         for t in range(steps):
             gi = gi_first if t == 0 else g.bias_ih_l0
-            gh = torch.addmm(g.bias_hh_l0, h, g.weight_hh_l0.t())  # [M, 3H]
-            i_r, i_z, i_n = gi.chunk(3, dim=-1)
-            h_r, h_z, h_n = gh.chunk(3, dim=-1)
-            r = torch.sigmoid(i_r + h_r)
-            z = torch.sigmoid(i_z + h_z)
-            n = torch.tanh(i_n + r * h_n)
-            h = n + z * (h - n)  # (1 - z) * n + z * h
+            gh = torch.addmm(g.bias_hh_l0, h, w_hh)  # [M, 3H]
+            # The reset and update gates in one op each: sigmoid over [M, 2H] (gate order r, z, n).
+            rz = torch.sigmoid(gi[..., : 2 * hid] + gh[:, : 2 * hid])
+            r, z = rz[:, :hid], rz[:, hid:]
+            n = torch.tanh(torch.addcmul(gi[..., 2 * hid :], r, gh[:, 2 * hid :]))
+            h = torch.lerp(n, h, z)  # (1 - z) * n + z * h
             outs.append(h)
         return torch.stack(outs, dim=1)  # [M, T, H]
 
