@@ -10,6 +10,10 @@ Layout of the file (a plain dict of tensors, numbers, strings, lists and dicts, 
 - ``meta``: provenance (dataset, epochs, metrics, git commit), informative only.
 
 The version reported to clients is a content hash (sha256, first 12 hex digits) of the file's bytes.
+
+Format versions: 2 adds ``decoder.reference_point`` to Social-WaGDAT's config. Version-1 files still load:
+``read_checkpoint`` upgrades them in memory (a version-1 ``wagdat`` decodes from the vehicle centre, what it was
+trained with), so the default of a new option never silently changes an old model.
 """
 
 from __future__ import annotations
@@ -28,7 +32,18 @@ from wagdat.io import atomic_write_bytes
 from wagdat.predictor import Predictor
 from wagdat.registry import model_class
 
-CHECKPOINT_FORMAT_VERSION = 1
+CHECKPOINT_FORMAT_VERSION = 2
+READABLE_FORMAT_VERSIONS = (1, 2)
+
+
+def _upgrade_v1(payload: dict[str, Any]) -> dict[str, Any]:
+    """A version-1 payload as version 2: Social-WaGDAT's bicycle then integrated the vehicle centre."""
+    config = payload.get("config")
+    if payload.get("predictor") == "wagdat" and isinstance(config, dict):
+        decoder = dict(config.get("decoder") or {})
+        decoder.setdefault("reference_point", "centre")
+        payload = {**payload, "config": {**config, "decoder": decoder}}
+    return {**payload, "format_version": 2}
 
 
 def save_checkpoint(
@@ -71,11 +86,13 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
         raise UserError(f"{path}: not a readable checkpoint ({type(exc).__name__}: {exc})") from None
     if not isinstance(payload, dict) or "format_version" not in payload:
         raise UserError(f"{path}: not a wagdat checkpoint (no format_version)")
-    if payload["format_version"] != CHECKPOINT_FORMAT_VERSION:
+    if payload["format_version"] not in READABLE_FORMAT_VERSIONS:
+        readable = ", ".join(map(str, READABLE_FORMAT_VERSIONS))
         raise UserError(
-            f"{path}: checkpoint format version {payload['format_version']}, "
-            f"this wagdat reads version {CHECKPOINT_FORMAT_VERSION}"
+            f"{path}: checkpoint format version {payload['format_version']}, this wagdat reads versions {readable}"
         )
+    if payload["format_version"] == 1:
+        payload = _upgrade_v1(payload)
     for key in ("predictor", "config", "state_dict"):
         if key not in payload:
             raise UserError(f"{path}: checkpoint has no {key!r}")

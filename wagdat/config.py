@@ -180,8 +180,15 @@ class DecoderConfig:
         max_lateral_accel_mps2: the steering bound shrinks with speed to keep ``v^2 tan(delta) / wheelbase``
             below this, m/s^2 (0: no speed-dependent bound). Our addition, see ``wagdat.dynamics``.
         substeps: integration sub-steps of the bicycle cell per prediction step.
-        default_rear_axle_m: l_r (= l_f) when the vehicle length is unknown, metres.
-        axle_length_fraction: l_r = l_f = this fraction of the vehicle length (wheelbase = 2x).
+        default_rear_axle_m: half the wheelbase when the vehicle length is unknown, metres.
+        axle_length_fraction: half the wheelbase as a fraction of the vehicle length (wheelbase = 2x).
+        reference_point: the point of the vehicle whose position the bicycle integrates: ``"rear_axle"``
+            (``l_r = 0``: its velocity follows the heading) or ``"centre"`` (``l_f = l_r``: the velocity leaves
+            the heading by the slip angle in turns). The positions are vehicle centres either way; the choice is
+            which kinematics they follow. SUMO's centres move along their heading (measured on the test split:
+            mean slip of turning vehicles -0.008 rad, where ``"centre"`` imposes 0.087 rad, 0.31 m sideways per
+            0.5 s step), so ``"rear_axle"`` is the default; checkpoints saved before this option decode with
+            ``"centre"``, what they were trained with.
         displacement_cv_residual: the displacement decoder predicts the residual on top of the constant-velocity
             displacement (our addition: it starts training from a sane prior).
         heading_min_step_m: the displacement decoder keeps the previous heading when a step moves less than this
@@ -198,6 +205,7 @@ class DecoderConfig:
     substeps: int = 2
     default_rear_axle_m: float = 1.35
     axle_length_fraction: float = 0.3
+    reference_point: Literal["rear_axle", "centre"] = "rear_axle"
     displacement_cv_residual: bool = True
     heading_min_step_m: float = 0.05
 
@@ -219,6 +227,7 @@ class DecoderConfig:
             raise ValueError(f"decoder.max_steer_rad must be below pi/2, got {self.max_steer_rad}")
         _non_negative("decoder.heading_min_step_m", self.heading_min_step_m)
         _non_negative("decoder.max_lateral_accel_mps2", self.max_lateral_accel_mps2)
+        _choice("decoder.reference_point", self.reference_point, ("rear_axle", "centre"))
 
 
 @dataclass(frozen=True)

@@ -1,14 +1,14 @@
 """The kinematic bicycle model, written as its equations.
 
-State ``(x, y, psi, v, delta)``: centre position (metres), heading psi (radians, counter-clockwise from +x),
-speed v (m/s) and steering angle delta (radians). Controls ``layout.CONTROL_FIELDS``: acceleration a (m/s^2) and
-steering rate delta_dot (rad/s). Continuous-time equations, with l_f / l_r the distances from the centre to the
-front / rear axle::
+State ``(x, y, psi, v, delta)``: the reference point's position (metres), heading psi (radians,
+counter-clockwise from +x), speed v (m/s) and steering angle delta (radians). Controls ``layout.CONTROL_FIELDS``:
+acceleration a (m/s^2) and steering rate delta_dot (rad/s). Continuous-time equations, with l_f / l_r the
+distances from the reference point to the front / rear axle::
 
-    beta     = atan(l_r / (l_f + l_r) * tan(delta))     slip angle of the centre's velocity
+    beta     = atan(l_r / (l_f + l_r) * tan(delta))     slip angle of the reference point's velocity
     x'       = v cos(psi + beta)
     y'       = v sin(psi + beta)
-    psi'     = (v / l_r) sin(beta)
+    psi'     = v cos(beta) tan(delta) / (l_f + l_r)      (= (v / l_r) sin(beta); this form holds at l_r = 0)
     v'       = a
     delta'   = delta_dot,   |delta| <= min(delta_max, atan(a_lat_max (l_f + l_r) / v^2))   (clipped)
 
@@ -16,7 +16,11 @@ front / rear axle::
 angle are linear in time, so their midpoints are exact; the position follows the exact arc of the mid-step
 turn (chord length ``v_mid h sinc(dpsi / 2)`` along ``psi_mid + beta``). The scheme is exact for a constant
 acceleration on a straight line and for a constant speed with a constant steering angle (a circle of radius
-``l_r / sin(beta)``), and second-order accurate otherwise.
+``(l_f + l_r) / (cos(beta) tan(delta))``), and second-order accurate otherwise.
+
+The reference point matters: at the centre (``l_f = l_r``) the velocity leaves the heading by ``beta`` in every
+turn; at the rear axle (``l_r = 0``) it follows the heading. Which one fits is a property of the data (SUMO's
+vehicle centres move along their heading: see ``DecoderConfig.reference_point``).
 
 The steering bound shrinks with speed so that the lateral acceleration ``v^2 tan(delta) / (l_f + l_r)`` stays
 below ``a_lat_max``: a fixed bound alone lets a fast, short vehicle (a motorcycle at 35 m/s) turn at several
@@ -71,16 +75,16 @@ class _Axles:
 
     Attributes:
         slip_ratio: ``l_r / (l_f + l_r)`` (``beta = atan(slip_ratio tan(delta))``).
-        inv_l_r: ``1 / l_r``.
+        inv_wheelbase: ``1 / (l_f + l_r)``.
         lat_limit: ``a_lat_max (l_f + l_r)`` or ``None`` (``|delta| <= atan(lat_limit / v^2)``).
     """
 
-    __slots__ = ("inv_l_r", "lat_limit", "slip_ratio")
+    __slots__ = ("inv_wheelbase", "lat_limit", "slip_ratio")
 
     def __init__(self, l_f: Tensor, l_r: Tensor, max_lat_accel: float | None) -> None:
         wheelbase = l_f + l_r
         self.slip_ratio = l_r / wheelbase
-        self.inv_l_r = torch.reciprocal(l_r)
+        self.inv_wheelbase = torch.reciprocal(wheelbase)
         self.lat_limit = None if max_lat_accel is None else max_lat_accel * wheelbase
 
 
@@ -100,9 +104,10 @@ def _substep(
         bound = torch.atan(axles.lat_limit / v_fast.square().clamp(min=1e-6)).clamp(max=max_steer)
         delta_new = torch.clamp(torch.add(state.delta, delta_dot, alpha=h), -bound, bound)
     # beta = atan(l_r / (l_f + l_r) tan(delta)), at the mid-step steering angle.
-    beta = torch.atan(axles.slip_ratio * torch.tan(0.5 * (state.delta + delta_new)))
-    # psi' = (v / l_r) sin(beta)
-    dpsi = v_mid * axles.inv_l_r * torch.sin(beta) * h
+    tan_delta = torch.tan(0.5 * (state.delta + delta_new))
+    beta = torch.atan(axles.slip_ratio * tan_delta)
+    # psi' = v cos(beta) tan(delta) / (l_f + l_r)
+    dpsi = v_mid * torch.cos(beta) * tan_delta * axles.inv_wheelbase * h
     # x' = v cos(psi + beta), y' = v sin(psi + beta): the chord of the arc turned by dpsi, along the mid-step
     # direction psi + dpsi / 2 + beta.
     chord = v_mid * torch.sinc(dpsi * (0.5 / math.pi)) * h
@@ -195,7 +200,10 @@ def rollout_bicycle_states(
 def initial_steering(
     yaw_rate: Tensor, speed: Tensor, l_f: Tensor, l_r: Tensor, max_steer: float, valid: Tensor
 ) -> Tensor:
-    """Invert ``psi' = (v / l_r) sin(beta)`` for the steering angle that explains an observed yaw rate.
+    """Invert ``psi' = v cos(beta) tan(delta) / (l_f + l_r)`` for the steering angle of an observed yaw rate.
+
+    With ``q = psi' (l_f + l_r) / v`` and ``r = l_r / (l_f + l_r)``: ``tan(delta) = q / sqrt(1 - (q r)^2)``
+    (``q r = sin(beta)``, clipped to +-0.99); at the rear axle (``r = 0``) simply ``tan(delta) = q``.
 
     Args:
         yaw_rate: ``[...]`` rad/s (e.g. the last observed heading difference over dt).
@@ -209,9 +217,12 @@ def initial_steering(
     """
     moving = valid & (speed > _SPEED_LIMIT)
     safe_speed = torch.where(moving, speed, torch.ones_like(speed))
-    sin_beta = torch.clamp(yaw_rate * l_r / safe_speed, -0.99, 0.99)
-    beta = torch.asin(sin_beta)
-    # tan(delta) = (l_f + l_r) / l_r * tan(beta)
-    delta = torch.atan((l_f + l_r) / l_r * torch.tan(beta))
+    wheelbase = l_f + l_r
+    q = yaw_rate * wheelbase / safe_speed
+    ratio = l_r / wheelbase
+    sin_beta = torch.clamp(q * ratio, -0.99, 0.99)
+    # Where sin(beta) was clipped, q follows it (only where r > 0: at r = 0 nothing is clipped).
+    q = torch.where(ratio > 0, sin_beta / ratio.clamp(min=1e-12), q)
+    delta = torch.atan(q / torch.sqrt(1.0 - sin_beta.square()))
     delta = torch.clamp(delta, -max_steer, max_steer)
     return torch.where(moving, delta, torch.zeros_like(delta))

@@ -315,8 +315,9 @@ class KinematicLimits:
     / speed, only above ``min_speed_for_curvature`` where heading differences of tiny moves are noise). A step is
     feasible when each defined quantity is within ``limit * (1 + tolerance)``. Vehicle defaults contain the
     Social-WaGDAT bicycle decoder's own saturation bounds (``wagdat.config``: |a| <= 8 m/s^2 braking, 4 m/s^2
-    accelerating; |steer| <= 0.6 rad with l_r = l_f = 0.3 length, i.e. curvature sin(beta) / l_r <= 0.24 1/m
-    for a 4.5 m car and <= 0.4 1/m down to a 2.7 m one), so trajectories within those bounds come out at 100 %;
+    accelerating; |steer| <= 0.6 rad with a wheelbase of 0.6 x the length, i.e. curvature tan(delta) / wheelbase
+    <= 0.25 1/m for a 4.5 m car and <= 0.42 1/m down to a 2.7 m one at the default rear-axle reference point;
+    sin(beta) / l_r, a little less, at the centre), so trajectories within those bounds come out at 100 %;
     the tolerance absorbs the finite differences. The yaw-rate bound (1 rad/s) is not one of the bicycle's: at
     max steering it is exceeded above ~4 m/s (lateral acceleration > 4 m/s^2), which counts as implausible.
 

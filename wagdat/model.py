@@ -253,11 +253,13 @@ class SocialWaGDAT(nn.Module):
         return encoder(nodes, mask, edge_sq, adjacency)
 
     # ------------------------------------------------------------------ decoding
-    def _decode(self, v_h: Tensor, z: Tensor, speed0: Tensor, delta0: Tensor, l_r: Tensor, steps: int) -> Tensor:
+    def _decode(
+        self, v_h: Tensor, z: Tensor, speed0: Tensor, delta0: Tensor, axles: tuple[Tensor, Tensor], steps: int
+    ) -> Tensor:
         """Decode in the agents' t0 frames.
 
         Args:
-            v_h: [M, D] history encodings; z: [M, K, Z]; speed0, delta0, l_r: [M].
+            v_h: [M, D] history encodings; z: [M, K, Z]; speed0, delta0: [M]; axles: (l_f, l_r), [M] each.
             steps: T_f.
 
         Returns:
@@ -270,29 +272,34 @@ class SocialWaGDAT(nn.Module):
             if isinstance(self.decoder, BicycleDecoder):
                 zeros = speed0.new_zeros(m * k)
                 initial = BicycleState(x=zeros, y=zeros, psi=zeros, v=rep(speed0), delta=rep(delta0))
-                axle = rep(l_r)  # l_f = l_r
-                poses, _, _ = self.decoder(x, initial, axle, axle, steps, self.dt)
+                poses, _, _ = self.decoder(x, initial, rep(axles[0]), rep(axles[1]), steps, self.dt)
             else:
                 poses = self.decoder(x, rep(speed0), steps, self.dt)
         return poses.view(m, k, steps, POSE_DIM)
 
-    def _agent_dynamics(self, batch: SceneBatch, inputs: dict[str, Tensor | None], agent: Tensor) -> tuple[Tensor, ...]:
-        """``speed0, delta0, l_r`` of the M real agents ([M] each)."""
+    def _agent_dynamics(
+        self, batch: SceneBatch, inputs: dict[str, Tensor | None], agent: Tensor
+    ) -> tuple[Tensor, Tensor, tuple[Tensor, Tensor]]:
+        """``speed0, delta0, (l_f, l_r)`` of the M real agents ([M] each; see ``DecoderConfig.reference_point``)."""
         history, mask = inputs["history"], inputs["mask"]
         assert history is not None and mask is not None
         dec = self.config.decoder
         speed0 = history[:, :, -1, SPEED][agent].clamp_min(0.0)
         length = batch.length[agent].to(speed0.dtype)
         known = torch.isfinite(length) & (length > 0)
-        l_r = torch.where(known, dec.axle_length_fraction * torch.nan_to_num(length, nan=0.0), dec.default_rear_axle_m)
-        l_r = l_r.clamp_min(0.1)
+        half = torch.where(known, dec.axle_length_fraction * torch.nan_to_num(length, nan=0.0), dec.default_rear_axle_m)
+        half = half.clamp_min(0.1)  # half the wheelbase
+        if dec.reference_point == "rear_axle":
+            l_f, l_r = 2.0 * half, torch.zeros_like(half)
+        else:
+            l_f, l_r = half, half
         if history.shape[2] >= 2 and isinstance(self.decoder, BicycleDecoder):
             yaw_rate = wrap_angle(history[:, :, -1, HEADING] - history[:, :, -2, HEADING])[agent] / self.dt
             valid = (mask[:, :, -1] & mask[:, :, -2])[agent]
-            delta0 = initial_steering(yaw_rate, speed0, l_r, l_r, dec.max_steer_rad, valid)
+            delta0 = initial_steering(yaw_rate, speed0, l_f, l_r, dec.max_steer_rad, valid)
         else:
             delta0 = torch.zeros_like(speed0)
-        return speed0, delta0, l_r
+        return speed0, delta0, (l_f, l_r)
 
     def _prior(self, v_h: Tensor) -> tuple[Tensor, Tensor]:
         """Prior mean and log-variance ``[M, Z]``."""
@@ -347,8 +354,8 @@ class SocialWaGDAT(nn.Module):
             else:
                 noise = torch.randn(m, num_samples, zdim, generator=generator, device=mean.device, dtype=mean.dtype)
                 z = reparameterize(mean[:, None], logvar[:, None], noise)
-            speed0, delta0, l_r = self._agent_dynamics(batch, inputs, agent)
-            local = self._decode(v_h, z, speed0, delta0, l_r, steps)  # [M, K, T, 3]
+            speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
+            local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, K, T, 3]
             origin, yaw = inputs["origin"][agent], inputs["yaw"][agent]  # [M, 2], [M]
             xy = rotate(local[..., :2], yaw[:, None, None]) + origin[:, None, None]
             psi = wrap_angle(local[..., 2] + yaw[:, None, None])
@@ -405,8 +412,8 @@ class SocialWaGDAT(nn.Module):
             z = torch.cat([z, reparameterize(mean_p[:, None], logvar_p[:, None], noise)], dim=1)  # [M, 1+K, Z]
 
         ph = batch.history.new_zeros(())  # placeholder so every key exists
-        speed0, delta0, l_r = self._agent_dynamics(batch, inputs, sel)
-        local = self._decode(v_h, z, speed0, delta0, l_r, steps)  # [M, 1(+K), T_f, 3]
+        speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
+        local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, 1(+K), T_f, 3]
         target = rotate(future[..., XY][sel] - origin[sel][:, None], -yaw[sel][:, None])  # [M, T_f, 2]
         m_f = fmask[sel].to(target.dtype)  # [M, T_f]
         sq = ((local[..., :2] - target[:, None]) ** 2).sum(-1)  # [M, 1(+K), T_f]

@@ -87,3 +87,37 @@ def test_initial_steering_inverts_yaw_rate() -> None:
     assert bool((slow == 0).all())
     none = initial_steering(yaw_rate, v, axle, axle, 0.6, torch.zeros(4, dtype=torch.bool))
     assert bool((none == 0).all())
+
+
+def test_rear_axle_reference_moves_along_its_heading_on_a_circle() -> None:
+    # l_r = 0: no slip, so the reference point's velocity is its heading, on a circle of radius wheelbase/tan(delta).
+    v, delta, wheelbase = 6.0, 0.15, 2.7
+    lf, lr = torch.tensor(wheelbase, dtype=torch.float64), torch.tensor(0.0, dtype=torch.float64)
+    controls = torch.zeros(12, 2, dtype=torch.float64)
+    poses, final = rollout_bicycle(_state((), v=v, delta=delta), controls, 0.5, lf, lr, 0.6, substeps=2)
+    assert bool(torch.isfinite(poses).all())
+    radius = wheelbase / math.tan(delta)
+    centre = torch.tensor([0.0, radius], dtype=torch.float64)  # to the left of the initial heading (+x)
+    torch.testing.assert_close((poses[:, :2] - centre).norm(dim=-1), torch.full((12,), radius, dtype=torch.float64))
+    # Moving along the heading: the chord of each step points along the mid-step heading.
+    xy = torch.cat([torch.zeros(1, 2, dtype=torch.float64), poses[:, :2]])
+    chord = torch.atan2(*(xy[1:] - xy[:-1]).flip(-1).unbind(-1))
+    psi = torch.cat([torch.zeros(1, dtype=torch.float64), poses[:, 2]])
+    mid = psi[:-1] + 0.5 * wrap_angle(psi[1:] - psi[:-1])
+    torch.testing.assert_close(wrap_angle(chord - mid), torch.zeros(12, dtype=torch.float64), atol=1e-9, rtol=0)
+    turned = torch.tensor(6.0 * v * math.tan(delta) / wheelbase, dtype=torch.float64)
+    torch.testing.assert_close(final.psi, wrap_angle(turned))
+
+
+@pytest.mark.parametrize("l_r", [0.0, 1.35])
+def test_initial_steering_inverts_yaw_rate_at_either_reference(l_r: float) -> None:
+    delta = torch.tensor([-0.3, 0.0, 0.1, 0.25], dtype=torch.float64)
+    lf = torch.full((4,), 2.7 - l_r, dtype=torch.float64)
+    lr = torch.full((4,), l_r, dtype=torch.float64)
+    v = torch.full((4,), 6.0, dtype=torch.float64)
+    state = BicycleState(x=v * 0, y=v * 0, psi=v * 0, v=v, delta=delta)
+    # One tiny step with zero controls: its heading change over h is the yaw rate of (v, delta).
+    h = 1e-4
+    yaw_rate = bicycle_step(state, torch.zeros(4, 2, dtype=torch.float64), h, lf, lr, 0.6).psi / h
+    est = initial_steering(yaw_rate, v, lf, lr, 0.6, torch.ones(4, dtype=torch.bool))
+    torch.testing.assert_close(est, delta)

@@ -271,3 +271,32 @@ def test_bad_config_and_extra() -> None:
         SocialWaGDAT.from_config({}, {"history_steps": 4, "horizon_steps": 6})
     cfg = ModelConfig.pedestrians()
     assert ModelConfig.from_dict(cfg.to_dict()) == cfg
+
+
+def test_version_1_checkpoint_keeps_the_centre_reference(tmp_path) -> None:
+    # Saved before decoder.reference_point existed: the model was trained integrating the centre, and must still
+    # decode that way (the new default, rear_axle, would move its samples).
+    model = SocialWaGDAT.from_config({"variant": "T+C+K", "decoder": {"reference_point": "centre"}}, EXTRA)
+    torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)
+    path = tmp_path / "v2.pt"
+    save_model(path, "wagdat", model)
+    payload = torch.load(path, weights_only=True)
+    del payload["config"]["decoder"]["reference_point"]
+    payload["format_version"] = 1
+    old = tmp_path / "v1.pt"
+    torch.save(payload, old)
+    loaded = load_predictor(old)
+    assert isinstance(loaded, SocialWaGDAT) and loaded.config.decoder.reference_point == "centre"
+    batch = _batch()
+    torch.testing.assert_close(_seeded(loaded, batch), _seeded(model.eval(), batch), atol=0, rtol=0)
+    assert SocialWaGDAT.from_config({"variant": "T+C+K"}, EXTRA).config.decoder.reference_point == "rear_axle"
+
+
+def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
+    path = tmp_path / "m.pt"
+    save_model(path, "wagdat", SocialWaGDAT.from_config({"variant": "T"}, EXTRA))
+    payload = torch.load(path, weights_only=True)
+    payload["format_version"] = 99
+    torch.save(payload, path)
+    with pytest.raises(UserError, match=r"m\.pt: checkpoint format version 99, this wagdat reads versions 1, 2"):
+        load_predictor(path)
