@@ -47,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--warmup", type=float, default=60.0)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--service-url", default=None, help="an already running service (default: start one)")
+    p.add_argument("--pipeline", type=int, default=CosimConfig.pipeline, help="requests on the wire at once (0: sync)")
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
@@ -62,6 +63,7 @@ def main(argv: list[str] | None = None) -> int:
             seed=args.seed,
             period_s=args.period,
             snapshots=0,
+            pipeline=args.pipeline,
             progress=False,
         )
         return run_cosim(config).to_json()
@@ -80,17 +82,26 @@ def main(argv: list[str] | None = None) -> int:
     predicted = sum(m["counts"].get("requested", 0) for m in res["per_model"].values())
     encode = sum(m["timing"].get("encode_s", 0.0) for m in res["per_model"].values())
     decode = sum(m["timing"].get("decode_s", 0.0) for m in res["per_model"].values())
-    parts = {
-        "SUMO (step + read)": t["sumo_s"],
-        "HTTP exchange": t["http_s"] - 0.0,
+    # The main loop's wall time, and the requests' time on the wire: in worker threads with --pipeline > 0, where
+    # it overlaps the loop (the loop then only waits for answers that are due), in the loop itself with 0.
+    wait = t.get("wait_s", 0.0)
+    loop = {"SUMO (step + read)": t["sumo_s"], "building requests": t["build_s"], "scoring": t["scoring_s"]}
+    wire = {
+        "HTTP exchange": t["http_s"],
         "  of which the service": t["service_s"],
         "JSON encode + decode (client)": encode + decode,
-        "building requests": t["build_s"],
-        "scoring": t["scoring_s"],
     }
-    other = wall - t["sumo_s"] - t["http_s"] - encode - decode - t["build_s"] - t["scoring_s"]
+    if args.pipeline:
+        loop["waiting for answers"] = wait
+    else:
+        loop |= {"HTTP exchange": t["http_s"], "JSON encode + decode (client)": encode + decode}
+    loop["other (loop, bookkeeping)"] = wall - sum(loop.values())
+    parts = {**loop, **{f"wire: {k.strip()}": v for k, v in wire.items()}}
     rtf = sim_s / wall
-    print(f"co-simulation speed: {args.scenario}, models {args.models}, K={args.num_samples}, period {args.period} s")
+    print(
+        f"co-simulation speed: {args.scenario}, models {args.models}, K={args.num_samples}, period {args.period} s, "
+        f"pipeline {args.pipeline}"
+    )
     print(f"  simulated {sim_s:.0f} s in {wall:.1f} s wall: real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}x)")
     print(f"  bare SUMO + LiveReader on the same run: {sim_s / bare:.0f}x real time ({bare:.2f} s)")
     print(
@@ -98,9 +109,13 @@ def main(argv: list[str] | None = None) -> int:
         f"{1e3 * t['http_s'] / max(requests, 1):.1f} ms per request"
     )
     print(f"  service time: {t['service_time_source']}")
-    print(f"  {'part':<32}{'seconds':>9}{'share':>8}")
-    for name, sec in {**parts, "other (loop, bookkeeping)": other}.items():
-        print(f"  {name:<32}{sec:>9.2f}{100 * sec / wall:>7.1f}%")
+    print(f"  {'main loop (shares of the wall time)':<36}{'seconds':>9}{'share':>8}")
+    for name, sec in loop.items():
+        print(f"  {name:<36}{sec:>9.2f}{100 * sec / wall:>7.1f}%")
+    where = "worker threads, overlapping the loop" if args.pipeline else "inside the loop, above"
+    print(f"  requests on the wire ({where}):")
+    for name, sec in wire.items():
+        print(f"  {name:<36}{sec:>9.2f}")
     if args.json:
         args.json.write_text(json.dumps({"rtf": rtf, "bare_sumo_rtf": sim_s / bare, "timing": t, "parts": parts}))
     return 0 if rtf >= TARGET_RTF else 1

@@ -143,6 +143,10 @@ class CosimConfig:
         retries: retries after a failed request (transport error, 502/503/504) before the period is missed.
         backoff_s: first back-off, seconds; doubles with each retry.
         api_token: bearer token when the service requires one.
+        pipeline: requests on the wire at once, sent by worker threads while SUMO simulates on (0: send each one
+            and wait for it in the loop). On 2 cores with the service beside it, the roundabout every 0.5 s ran at
+            14.4x real time synchronous, 16.1x with 1 and 18.6x with 2 (``benchmarks/cosim_speed.py``): the client's
+            JSON and scoring overlap the service's forward passes. More than 2 only queues in the service.
         progress: show a tqdm progress bar.
     """
 
@@ -164,6 +168,7 @@ class CosimConfig:
     retries: int = 2
     backoff_s: float = 0.2
     api_token: str | None = None
+    pipeline: int = 2
     progress: bool = True
 
     def __post_init__(self) -> None:
@@ -187,6 +192,8 @@ class CosimConfig:
             raise ValueError(f"miss_threshold_m must be positive, got {self.miss_threshold_m}")
         if self.min_history_points < MIN_HISTORY_POINTS:
             raise ValueError(f"min_history_points must be >= {MIN_HISTORY_POINTS}, got {self.min_history_points}")
+        if not 0 <= self.pipeline <= 8:
+            raise UserError(f"--pipeline: must be in 0..8, got {self.pipeline}")
         if self.snapshots < 0 or self.retries < 0 or self.backoff_s < 0:
             raise ValueError("snapshots, retries and backoff_s must be >= 0")
         if self.connect_timeout_s <= 0 or self.read_timeout_s <= 0:
@@ -947,12 +954,6 @@ class CoSimulation:
 
     # -- the loop ---------------------------------------------------------------------------------------------
 
-    # Worker threads that send requests while SUMO simulates on (0: send and wait, in the loop). Measured on 2
-    # shared cores with the service on the same machine, pipelining gained nothing (the service's CPU is the
-    # bottleneck; concurrent requests only queue there): real-time factor 5.4 / 6.0x synchronous against
-    # 5.3 / 4.7x with one worker. A service on other hardware may gain from 1 or 2.
-    pipeline_workers = 0
-
     def _count(self, key: str, n: int = 1) -> None:
         self.counts[key] = self.counts.get(key, 0) + n
 
@@ -988,8 +989,8 @@ class CoSimulation:
         sim = start_simulation(spec)
         self._time("sumo_start_s", time.perf_counter() - wall0)
         step = 0
-        if self.pipeline_workers:
-            self._pool = concurrent.futures.ThreadPoolExecutor(self.pipeline_workers, thread_name_prefix="cosim-http")
+        if self.config.pipeline:
+            self._pool = concurrent.futures.ThreadPoolExecutor(self.config.pipeline, thread_name_prefix="cosim-http")
         try:
             reader = LiveReader()
             bar = tqdm(

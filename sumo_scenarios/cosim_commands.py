@@ -39,6 +39,9 @@ def cosim(
     retries: int = typer.Option(2, "--retries", help="retries of a failed request before the period is missed"),
     timeout: float = typer.Option(30.0, "--timeout", help="read timeout of a request, seconds"),
     api_token: str | None = typer.Option(None, "--api-token", envvar="WAGDAT_API_TOKEN", help="bearer token"),
+    pipeline: int = typer.Option(
+        2, "--pipeline", help="requests on the wire at once while SUMO simulates on (0: send and wait)"
+    ),
     out: Path = typer.Option(Path("runs/cosim"), "--out", help="output folder"),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="show a progress bar"),
 ) -> None:
@@ -65,6 +68,7 @@ def cosim(
         retries=retries,
         read_timeout_s=timeout,
         api_token=api_token,
+        pipeline=pipeline,
         progress=progress,
     )
     if scenario is not None:
