@@ -1479,6 +1479,7 @@ class CosimResult:
                 "transport_round_trip_s": self.transport_s,
                 "scoring_s": timing.get("scoring_s", 0.0),
                 "build_s": timing.get("build_s", 0.0),
+                "wait_s": timing.get("wait_s", 0.0),  # the loop waiting for answers in flight (--pipeline > 0)
                 "client_s": timing.get("client_s", 0.0),  # the loop outside SUMO: requests, HTTP, scoring
                 "per_seed_wall_s": per_seed_wall,
             },
