@@ -11,6 +11,7 @@ import math
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -301,7 +302,10 @@ def test_cosim_end_to_end(service: str, tmp_path: Path) -> None:
 
 @pytest.mark.sumo
 @pytest.mark.integration
-def test_service_disappearing_mid_run_is_counted(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.parametrize("pipeline", [0, 2])
+def test_service_disappearing_mid_run_is_counted(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, pipeline: int
+) -> None:
     port = free_port()
     (tmp_path / "models").mkdir()
     cmd = [sys.executable, "-m", "wagdat.cli", "serve", "--host", "127.0.0.1", "--port", str(port)]
@@ -316,30 +320,39 @@ def test_service_disappearing_mid_run_is_counted(tmp_path: Path, monkeypatch: py
                 time.sleep(0.2)
         real_predict = ServiceClient.predict
         calls = {"n": 0}
+        lock = threading.Lock()
 
         def predict_then_kill(self, payload, retries=None):
-            calls["n"] += 1
-            if calls["n"] == 21:  # 10 periods (2 models) answered, then the service dies
-                proc.kill()
-                proc.wait(10)
+            with lock:
+                calls["n"] += 1
+                if calls["n"] == 21:  # 10 periods (2 models, cvm first) started, then the service dies
+                    proc.kill()
+                    proc.wait(10)
             return real_predict(self, payload, retries)
 
         monkeypatch.setattr(ServiceClient, "predict", predict_then_kill)
         t0 = time.monotonic()
-        result = run_cosim(_config(url, duration_s=30.0, models=("cvm", "lr")))
+        result = run_cosim(_config(url, duration_s=30.0, models=("cvm", "lr"), pipeline=pipeline))
         elapsed = time.monotonic() - t0
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait(10)
     res = write_report(result, tmp_path / "out")
-    cvm = res["per_model"]["cvm"]
-    # 60 periods in 30 s; 10 answered, the other 50 missed, each tried once while the service is down
-    assert cvm["counts"]["missed_periods"] == 50
+    cvm, lr = res["per_model"]["cvm"], res["per_model"]["lr"]
+    # 60 periods in 30 s; each model's 10 first periods were answered, the other 50 missed, each tried once while
+    # the service is down. With requests from 2 worker threads, one call of the period before (the 19th or the
+    # 20th) may still be on the wire when the service dies: then its model misses that period too.
+    missed = sorted(m["counts"]["missed_periods"] for m in (cvm, lr))
+    assert missed == [50, 50] if pipeline == 0 else missed in ([50, 50], [50, 51]), missed
     assert cvm["counts"]["scored"] > 50  # what was scored before the gap is kept
     assert cvm["per_horizon"]["1.0"]["n"] > 0
-    [(start, end)] = res["service_gaps_s"]["1"]
-    assert start == pytest.approx(15.0 + 10 * 0.5) and end == pytest.approx(15.0 + 29.5)
+    gaps = res["service_gaps_s"]["1"]
+    if pipeline == 0:
+        assert gaps == [[pytest.approx(15.0 + 10 * 0.5), pytest.approx(15.0 + 29.5)]]
+    else:  # the gap may start a period early, and answers taken in out of order may split it
+        assert min(g[0] for g in gaps) >= 15.0 + 9 * 0.5 - 1e-6 and max(g[1] for g in gaps) == pytest.approx(44.5)
+        assert sum(round((g[1] - g[0]) / 0.5) + 1 for g in gaps) >= 50
     assert "Service unavailable" in (tmp_path / "out" / "table.md").read_text()
     assert elapsed < 60  # no retry storm while the service is gone
 
