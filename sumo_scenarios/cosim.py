@@ -146,7 +146,8 @@ class CosimConfig:
         pipeline: requests on the wire at once, sent by worker threads while SUMO simulates on (0: send each one
             and wait for it in the loop). On 2 cores with the service beside it, the roundabout every 0.5 s ran at
             14.4x real time synchronous, 16.1x with 1 and 18.6x with 2 (``benchmarks/cosim_speed.py``): the client's
-            JSON and scoring overlap the service's forward passes. More than 2 only queues in the service.
+            JSON and scoring overlap the service's forward passes (with 2, a second request already waits in the
+            service's queue; more were not measured).
         progress: show a tqdm progress bar.
     """
 

@@ -55,7 +55,8 @@ class _GRUCore(nn.Module):
         """``nn.GRU`` on the sequence ``[x, 0, 0, ...]`` from ``h = 0``, written out with the same weights.
 
         After the first step the input gates are just ``b_ih``, so the input projection runs once instead of T
-        times: about twice as fast as ``nn.GRU`` on CPU (measured, forward + backward), identical results.
+        times: about twice as fast as ``nn.GRU`` on CPU (measured, forward + backward), the same results to float
+        rounding.
         """
         g = self.gru
         hid = self.hidden
