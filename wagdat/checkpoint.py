@@ -11,9 +11,10 @@ Layout of the file (a plain dict of tensors, numbers, strings, lists and dicts, 
 
 The version reported to clients is a content hash (sha256, first 12 hex digits) of the file's bytes.
 
-Format versions: 2 adds ``decoder.reference_point`` to Social-WaGDAT's config. Version-1 files still load:
-``read_checkpoint`` upgrades them in memory (a version-1 ``wagdat`` decodes from the vehicle centre, what it was
-trained with), so the default of a new option never silently changes an old model.
+Format versions: 2 adds ``decoder.reference_point`` to Social-WaGDAT's config, 3 ``decoder.steer_rate_bound``.
+Older files still load: ``read_checkpoint`` upgrades them in memory (a version-1 ``wagdat`` decodes from the
+vehicle centre, a version-1 or 2 one with the fixed steering-rate bound, what each was trained with), so the
+default of a new option never silently changes an old model.
 """
 
 from __future__ import annotations
@@ -32,18 +33,24 @@ from wagdat.io import atomic_write_bytes
 from wagdat.predictor import Predictor
 from wagdat.registry import model_class
 
-CHECKPOINT_FORMAT_VERSION = 2
-READABLE_FORMAT_VERSIONS = (1, 2)
+CHECKPOINT_FORMAT_VERSION = 3
+READABLE_FORMAT_VERSIONS = (1, 2, 3)
 
 
-def _upgrade_v1(payload: dict[str, Any]) -> dict[str, Any]:
-    """A version-1 payload as version 2: Social-WaGDAT's bicycle then integrated the vehicle centre."""
+def _upgrade(payload: dict[str, Any], decoder_defaults: dict[str, Any], version: int) -> dict[str, Any]:
+    """``payload`` as format ``version``: a Social-WaGDAT config gets ``decoder_defaults`` where it lacks them."""
     config = payload.get("config")
     if payload.get("predictor") == "wagdat" and isinstance(config, dict):
-        decoder = dict(config.get("decoder") or {})
-        decoder.setdefault("reference_point", "centre")
+        decoder = {**decoder_defaults, **(config.get("decoder") or {})}
         payload = {**payload, "config": {**config, "decoder": decoder}}
-    return {**payload, "format_version": 2}
+    return {**payload, "format_version": version}
+
+
+# What each older format's Social-WaGDAT was trained with, where a later format added an option.
+_UPGRADES = {
+    1: ({"reference_point": "centre"}, 2),  # the bicycle integrated the vehicle centre
+    2: ({"steer_rate_bound": "fixed"}, 3),  # the steering rate had a fixed bound
+}
 
 
 def save_checkpoint(
@@ -91,8 +98,9 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
         raise UserError(
             f"{path}: checkpoint format version {payload['format_version']}, this wagdat reads versions {readable}"
         )
-    if payload["format_version"] == 1:
-        payload = _upgrade_v1(payload)
+    while payload["format_version"] in _UPGRADES:
+        defaults, version = _UPGRADES[payload["format_version"]]
+        payload = _upgrade(payload, defaults, version)
     for key in ("predictor", "config", "state_dict"):
         if key not in payload:
             raise UserError(f"{path}: checkpoint has no {key!r}")

@@ -19,7 +19,9 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         data_dir: Path = typer.Option(Path("data/eth_ucy"), "--data", help="Converted datasets (made if missing)."),
         out: Path = typer.Option(Path("runs/pedestrians"), "--out", help="OUT/<fold>/<model>/ and OUT/logs/."),
         folds: str = typer.Option("all", "--folds", help="Comma-separated folds (eth,hotel,univ,zara1,zara2)."),
-        models: str = typer.Option("all", "--models", help="Runs: wagdat,wagdat-tc,mm-mlp,p-lstm,s-lstm,s-gan."),
+        models: str = typer.Option(
+            "all", "--models", help="Runs: wagdat,wagdat-tc,wagdat-tc-noatt,wagdat-k20,mm-mlp,p-lstm,s-lstm,s-gan."
+        ),
         jobs: int = typer.Option(2, "--jobs", help="Runs at a time (each its own process)."),
         threads: int = typer.Option(1, "--threads", help="torch threads per run."),
         device: str = typer.Option("auto", "--device", help="auto (a GPU when present), cpu or cuda."),

@@ -177,6 +177,10 @@ class DecoderConfig:
         max_decel_mps2: saturation bound of the braking deceleration (positive number), m/s^2.
         max_steer_rate_rps: saturation bound of the steering-angle rate, rad/s.
         max_steer_rad: bound of the steering angle state, rad.
+        steer_rate_bound: ``"lateral_jerk"`` (default) scales the steering rate by the speed-dependent steering
+            bound over ``max_steer_rad``, so its effect on the lateral motion does not grow with ``v^2``;
+            ``"fixed"``: the rate is ``max_steer_rate_rps`` at any speed, what checkpoints before format 3 were
+            trained with (``wagdat.dynamics``; needs ``max_lateral_accel_mps2`` > 0 to have an effect).
         max_lateral_accel_mps2: the steering bound shrinks with speed to keep ``v^2 tan(delta) / wheelbase``
             below this, m/s^2 (0: no speed-dependent bound). Our addition, see ``wagdat.dynamics``.
         substeps: integration sub-steps of the bicycle cell per prediction step.
@@ -201,6 +205,7 @@ class DecoderConfig:
     max_decel_mps2: float = 8.0
     max_steer_rate_rps: float = 1.0
     max_steer_rad: float = 0.6
+    steer_rate_bound: Literal["lateral_jerk", "fixed"] = "lateral_jerk"
     max_lateral_accel_mps2: float = 4.0
     substeps: int = 2
     default_rear_axle_m: float = 1.35
@@ -228,6 +233,7 @@ class DecoderConfig:
         _non_negative("decoder.heading_min_step_m", self.heading_min_step_m)
         _non_negative("decoder.max_lateral_accel_mps2", self.max_lateral_accel_mps2)
         _choice("decoder.reference_point", self.reference_point, ("rear_axle", "centre"))
+        _choice("decoder.steer_rate_bound", self.steer_rate_bound, ("lateral_jerk", "fixed"))
 
 
 @dataclass(frozen=True)

@@ -25,6 +25,14 @@ vehicle centres move along their heading: see ``DecoderConfig.reference_point``)
 The steering bound shrinks with speed so that the lateral acceleration ``v^2 tan(delta) / (l_f + l_r)`` stays
 below ``a_lat_max``: a fixed bound alone lets a fast, short vehicle (a motorcycle at 35 m/s) turn at several
 rad/s, which no driver does, and makes the untrained decoder spin such agents off the road.
+
+With ``scale_steer_rate`` (``DecoderConfig.steer_rate_bound = "lateral_jerk"``) the steering rate shrinks with
+the same factor, ``delta_dot * bound(v) / delta_max``: the control is then a share of the steering range the
+speed allows per second, and the lateral jerk ``v^2 delta_dot / (l_f + l_r)`` it can cause stays below
+``a_lat_max delta_dot_max / delta_max`` at any speed above the bound's corner (~6.7 m/s^3 with the defaults)
+instead of growing with ``v^2``. Without it a steering-rate bias of 0.05 rad/s, 5 % of the control's range, moves
+a vehicle at 25 m/s 0.25 m sideways within 0.5 s (``v^2 / L * delta_dot * t^3 / 6`` with L = 2.6 m), which is
+the first-step drift the README measures.
 """
 
 from __future__ import annotations
@@ -77,15 +85,17 @@ class _Axles:
         slip_ratio: ``l_r / (l_f + l_r)`` (``beta = atan(slip_ratio tan(delta))``).
         inv_wheelbase: ``1 / (l_f + l_r)``.
         lat_limit: ``a_lat_max (l_f + l_r)`` or ``None`` (``|delta| <= atan(lat_limit / v^2)``).
+        scale_steer_rate: scale the steering rate by ``bound(v) / max_steer`` (needs ``lat_limit``).
     """
 
-    __slots__ = ("inv_wheelbase", "lat_limit", "slip_ratio")
+    __slots__ = ("inv_wheelbase", "lat_limit", "scale_steer_rate", "slip_ratio")
 
-    def __init__(self, l_f: Tensor, l_r: Tensor, max_lat_accel: float | None) -> None:
+    def __init__(self, l_f: Tensor, l_r: Tensor, max_lat_accel: float | None, scale_steer_rate: bool = False) -> None:
         wheelbase = l_f + l_r
         self.slip_ratio = l_r / wheelbase
         self.inv_wheelbase = torch.reciprocal(wheelbase)
         self.lat_limit = None if max_lat_accel is None else max_lat_accel * wheelbase
+        self.scale_steer_rate = scale_steer_rate and self.lat_limit is not None
 
 
 def _substep(
@@ -102,6 +112,8 @@ def _substep(
     else:
         v_fast = torch.maximum(state.v, v_new)
         bound = torch.atan(axles.lat_limit / v_fast.square().clamp(min=1e-6)).clamp(max=max_steer)
+        if axles.scale_steer_rate:
+            delta_dot = delta_dot * bound * (1.0 / max_steer)
         delta_new = torch.clamp(torch.add(state.delta, delta_dot, alpha=h), -bound, bound)
     # beta = atan(l_r / (l_f + l_r) tan(delta)), at the mid-step steering angle.
     tan_delta = torch.tan(0.5 * (state.delta + delta_new))
@@ -125,6 +137,7 @@ def bicycle_step(
     l_r: Tensor,
     max_steer: float,
     max_lat_accel: float | None = None,
+    scale_steer_rate: bool = False,
 ) -> BicycleState:
     """Advance the bicycle by ``h`` seconds under constant controls.
 
@@ -135,11 +148,13 @@ def bicycle_step(
         l_f, l_r: ``[...]`` metres.
         max_steer: bound of |delta|, radians.
         max_lat_accel: bound of the lateral acceleration, m/s^2 (``None``: only ``max_steer``).
+        scale_steer_rate: shrink the steering rate with the speed-dependent bound (module docstring).
 
     Returns:
         The state after ``h`` (psi wrapped).
     """
-    new = _substep(state, control[..., ACCEL], control[..., STEER_RATE], h, _Axles(l_f, l_r, max_lat_accel), max_steer)
+    axles = _Axles(l_f, l_r, max_lat_accel, scale_steer_rate)
+    new = _substep(state, control[..., ACCEL], control[..., STEER_RATE], h, axles, max_steer)
     return BicycleState(x=new.x, y=new.y, psi=wrap_angle(new.psi), v=new.v, delta=new.delta)
 
 
@@ -152,6 +167,7 @@ def rollout_bicycle(
     max_steer: float,
     substeps: int = 1,
     max_lat_accel: float | None = None,
+    scale_steer_rate: bool = False,
 ) -> tuple[Tensor, BicycleState]:
     """Integrate a control sequence, each control held for ``dt`` and split into ``substeps`` sub-steps.
 
@@ -163,12 +179,15 @@ def rollout_bicycle(
         max_steer: radians.
         substeps: integration sub-steps per step.
         max_lat_accel: bound of the lateral acceleration, m/s^2 (``None``: none).
+        scale_steer_rate: shrink the steering rate with the speed-dependent bound (module docstring).
 
     Returns:
         ``(poses [..., T, 3], final_state)``: x, y, psi after each step, and the state after the last one
         (``rollout_bicycle_states`` gives every step's speed and steering angle).
     """
-    poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, max_steer, substeps, max_lat_accel)
+    poses, states = rollout_bicycle_states(
+        initial, controls, dt, l_f, l_r, max_steer, substeps, max_lat_accel, scale_steer_rate
+    )
     return poses, states[-1]
 
 
@@ -181,10 +200,11 @@ def rollout_bicycle_states(
     max_steer: float,
     substeps: int = 1,
     max_lat_accel: float | None = None,
+    scale_steer_rate: bool = False,
 ) -> tuple[Tensor, list[BicycleState]]:
     """Like ``rollout_bicycle`` but returns every step's state: ``(poses [..., T, 3], [state_1..state_T])``."""
     h = dt / substeps
-    axles = _Axles(l_f, l_r, max_lat_accel)
+    axles = _Axles(l_f, l_r, max_lat_accel, scale_steer_rate)
     accel, steer_rate = controls[..., ACCEL].unbind(-1), controls[..., STEER_RATE].unbind(-1)  # T x [...]
     state = initial
     states: list[BicycleState] = []

@@ -149,6 +149,7 @@ class SocialWaGDAT(nn.Module):
                 dec.max_steer_rad,
                 dec.substeps,
                 dec.max_lateral_accel_mps2 or None,
+                dec.steer_rate_bound == "lateral_jerk",
             )
         else:
             self.decoder = DisplacementDecoder(

@@ -38,18 +38,26 @@ from wagdat.io import atomic_write_json, atomic_write_text
 
 logger = logging.getLogger(__name__)
 
-# run name -> its training config (in wagdat/configs); "wagdat" is the shipped variant T, "wagdat-tc" the T+C
-# ablation (same budget).
+# run name -> its training config (in wagdat/configs); "wagdat" is the shipped variant T, "wagdat-tc" and
+# "wagdat-tc-noatt" the T+C and T+C w/o attention ablations, "wagdat-k20" T with the variety term over 20 samples
+# (the objective experiment); all at the same budget.
 FOLD_CONFIGS = {
     "wagdat": "pedestrians.toml",
     "wagdat-tc": "pedestrians_TC.toml",
+    "wagdat-tc-noatt": "pedestrians_TC_noatt.toml",
+    "wagdat-k20": "pedestrians_K20.toml",
     "mm-mlp": "pedestrians_mm_mlp.toml",
     "p-lstm": "pedestrians_p_lstm.toml",
     "s-lstm": "pedestrians_s_lstm.toml",
     "s-gan": "pedestrians_s_gan.toml",
 }
 BUILTIN_BASELINES = ("cvm", "cvm-s", "lr")
-DISPLAY_NAMES = {"wagdat": "Social-WaGDAT T (shipped)", "wagdat-tc": "Social-WaGDAT T+C"}
+DISPLAY_NAMES = {
+    "wagdat": "Social-WaGDAT T (shipped)",
+    "wagdat-tc": "Social-WaGDAT T+C",
+    "wagdat-tc-noatt": "Social-WaGDAT T+C w/o attention",
+    "wagdat-k20": "Social-WaGDAT T, variety K = 20",
+}
 DONE_FILE = "done.json"
 K = 20
 FULL_HORIZON = "4.8s"

@@ -101,6 +101,11 @@ class TrainSettings:
         num_workers: DataLoader worker processes (0: collate in the training process).
         bucket_pool_batches: batches per size-sorted pool of ``SizeBucketBatchSampler`` (each training batch
             holds scenes of similar agent count, so it pads less); 0: plain shuffled batches.
+        bucket_mix_sources: with bucketing, sort each pool by size within each source (network or scene) so
+            every batch mixes the sources in their shares (the vehicle configs: by raw size, most SUMO batches
+            hold one network, which taught the model a first-step steering bias; README, "Known limits").
+            ``False`` (default): by raw size, which on ETH/UCY keeps the crowds together (8x cheaper steps
+            than mixing them into every batch).
     """
 
     lr: float = 1e-3
@@ -119,6 +124,7 @@ class TrainSettings:
     max_train_minutes: float = 0.0
     num_workers: int = 0
     bucket_pool_batches: int = 50
+    bucket_mix_sources: bool = False
 
     def __post_init__(self) -> None:
         positive = ("lr", "batch_size", "epochs", "val_k", "val_every", "threads")
@@ -543,6 +549,15 @@ def _scene_sizes(dataset: torch.utils.data.Dataset) -> np.ndarray | None:
     return None if offsets is None else np.diff(np.asarray(offsets))
 
 
+def _scene_sources(dataset: torch.utils.data.Dataset) -> np.ndarray | None:
+    """The source (network or scene) id of each scene of a ``SceneDataset`` or a ``Subset`` of one."""
+    if isinstance(dataset, torch.utils.data.Subset):
+        inner = _scene_sources(dataset.dataset)
+        return None if inner is None else inner[np.asarray(dataset.indices, dtype=np.int64)]
+    source_id = getattr(getattr(dataset, "scenes", None), "source_id", None)
+    return None if source_id is None else np.asarray(source_id)
+
+
 def _make_loader(
     dataset: torch.utils.data.Dataset,
     collate: Any,
@@ -552,14 +567,16 @@ def _make_loader(
     dist: DistInfo,
     num_workers: int,
     bucket_pool_batches: int = 0,
+    bucket_mix_sources: bool = False,
 ) -> tuple[torch.utils.data.DataLoader, Any]:
     generator = torch.Generator().manual_seed(seed)
     sizes = _scene_sizes(dataset) if shuffle and bucket_pool_batches > 0 else None
     if sizes is not None:
         from wagdat.data.sampling import SizeBucketBatchSampler
 
+        groups = _scene_sources(dataset) if bucket_mix_sources else None
         batch_sampler = SizeBucketBatchSampler(
-            sizes, batch_size, True, seed, bucket_pool_batches, dist.rank, dist.world_size
+            sizes, batch_size, True, seed, bucket_pool_batches, dist.rank, dist.world_size, groups
         )
         loader = torch.utils.data.DataLoader(
             dataset, batch_sampler=batch_sampler, collate_fn=collate, num_workers=num_workers, generator=generator
@@ -708,6 +725,7 @@ def train(
         dist,
         settings.num_workers,
         settings.bucket_pool_batches,
+        settings.bucket_mix_sources,
     )
     val_loader, _ = _make_loader(val_ds, val_collate, settings.batch_size, False, settings.seed, dist, 0)
 

@@ -67,6 +67,30 @@ def test_speed_never_negative_and_steering_clipped() -> None:
     assert float(state.delta) == pytest.approx(0.5)
 
 
+def test_lateral_jerk_bound_scales_the_steering_rate_with_speed() -> None:
+    # Wheelbase 2.7 m (rear axle), a_lat_max 4 m/s^2, max_steer 0.6: the bound atan(4 * 2.7 / v^2) is 0.6 up to
+    # v = 3.9 m/s and 0.0173 rad at 25 m/s. A steering rate of 0.1 rad/s for 0.1 s (speed held):
+    rate = torch.tensor([0.0, 0.1], dtype=torch.float64)
+    l_f, l_r = torch.tensor(2.7, dtype=torch.float64), torch.tensor(0.0, dtype=torch.float64)
+    for v, fixed_delta, scaled_delta in [(2.0, 0.01, 0.01), (25.0, 0.01, 0.01 * math.atan(10.8 / 625) / 0.6)]:
+        fixed = bicycle_step(_state((), v=v), rate, 0.1, l_f, l_r, 0.6, 4.0)
+        scaled = bicycle_step(_state((), v=v), rate, 0.1, l_f, l_r, 0.6, 4.0, scale_steer_rate=True)
+        assert float(fixed.delta) == pytest.approx(fixed_delta)
+        assert float(scaled.delta) == pytest.approx(scaled_delta)
+    # At 25 m/s a 0.03 rad/s rate held for 0.5 s (below the bound): v^2 / L * rate * t^3 / 6 = 0.145 m sideways
+    # with the fixed bound, 35x less with the scaled one; the lateral jerk v^2 / L * rate * bound / max_steer at
+    # the full rate of 1 rad/s stays under 4 * 1 / 0.6.
+    controls = torch.tensor([[0.0, 0.03]], dtype=torch.float64)
+    lat = {}
+    for scale in (False, True):
+        poses, _ = rollout_bicycle(_state((), v=25.0), controls, 0.5, l_f, l_r, 0.6, 4, 4.0, scale)
+        lat[scale] = float(poses[0, 1])
+    by_hand = 625 / 2.7 * 0.03 * 0.125 / 6
+    assert lat[False] == pytest.approx(by_hand, rel=0.05)
+    assert lat[True] == pytest.approx(by_hand * math.atan(10.8 / 625) / 0.6, rel=0.05)
+    assert 625 / 2.7 * 1.0 * math.atan(10.8 / 625) / 0.6 < 4.0 / 0.6
+
+
 def test_wrap_angle_range() -> None:
     a = torch.tensor([0.0, math.pi, -math.pi, 3 * math.pi, -3.5 * math.pi, 7.0], dtype=torch.float64)
     w = wrap_angle(a)

@@ -12,7 +12,7 @@ from wagdat.checkpoint import load_predictor, save_model
 from wagdat.config import ModelConfig
 from wagdat.data.batch import SceneBatch
 from wagdat.errors import UserError
-from wagdat.layout import HEADING, XY
+from wagdat.layout import HEADING, SPEED, XY
 from wagdat.model import SocialWaGDAT
 from wagdat.nn.features import rotate
 from wagdat.nn.synthetic import synthetic_batch
@@ -273,23 +273,46 @@ def test_bad_config_and_extra() -> None:
     assert ModelConfig.from_dict(cfg.to_dict()) == cfg
 
 
+def _older_checkpoint(tmp_path, model: SocialWaGDAT, version: int, removed: tuple[str, ...]):
+    """Save ``model``, then rewrite the file as format ``version`` without the decoder options ``removed``."""
+    save_model(tmp_path / "new.pt", "wagdat", model)
+    payload = torch.load(tmp_path / "new.pt", weights_only=True)
+    for key in removed:
+        del payload["config"]["decoder"][key]
+    payload["format_version"] = version
+    torch.save(payload, tmp_path / f"v{version}.pt")
+    return load_predictor(tmp_path / f"v{version}.pt")
+
+
 def test_version_1_checkpoint_keeps_the_centre_reference(tmp_path) -> None:
     # Saved before decoder.reference_point existed: the model was trained integrating the centre, and must still
     # decode that way (the new default, rear_axle, would move its samples).
-    model = SocialWaGDAT.from_config({"variant": "T+C+K", "decoder": {"reference_point": "centre"}}, EXTRA)
+    decoder = {"reference_point": "centre", "steer_rate_bound": "fixed"}
+    model = SocialWaGDAT.from_config({"variant": "T+C+K", "decoder": decoder}, EXTRA)
     torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)
-    path = tmp_path / "v2.pt"
-    save_model(path, "wagdat", model)
-    payload = torch.load(path, weights_only=True)
-    del payload["config"]["decoder"]["reference_point"]
-    payload["format_version"] = 1
-    old = tmp_path / "v1.pt"
-    torch.save(payload, old)
-    loaded = load_predictor(old)
+    loaded = _older_checkpoint(tmp_path, model, 1, ("reference_point", "steer_rate_bound"))
     assert isinstance(loaded, SocialWaGDAT) and loaded.config.decoder.reference_point == "centre"
+    assert loaded.config.decoder.steer_rate_bound == "fixed"
     batch = _batch()
     torch.testing.assert_close(_seeded(loaded, batch), _seeded(model.eval(), batch), atol=0, rtol=0)
     assert SocialWaGDAT.from_config({"variant": "T+C+K"}, EXTRA).config.decoder.reference_point == "rear_axle"
+
+
+def test_version_2_checkpoint_keeps_the_fixed_steering_rate_bound(tmp_path) -> None:
+    # Saved before decoder.steer_rate_bound existed: trained with the fixed bound, it must keep decoding so.
+    model = SocialWaGDAT.from_config({"variant": "T+C+K", "decoder": {"steer_rate_bound": "fixed"}}, EXTRA)
+    torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)
+    torch.nn.init.normal_(model.decoder.core.head.bias, std=0.5)
+    loaded = _older_checkpoint(tmp_path, model, 2, ("steer_rate_bound",))
+    assert torch.load(tmp_path / "new.pt", weights_only=True)["format_version"] == 3
+    assert isinstance(loaded, SocialWaGDAT) and loaded.config.decoder.steer_rate_bound == "fixed"
+    batch = _batch()
+    batch.history[..., SPEED] = 20.0  # fast: where the two bounds differ
+    torch.testing.assert_close(_seeded(loaded, batch), _seeded(model.eval(), batch), atol=0, rtol=0)
+    new = SocialWaGDAT.from_config({"variant": "T+C+K"}, EXTRA)
+    assert new.config.decoder.steer_rate_bound == "lateral_jerk"
+    new.load_state_dict(model.state_dict())
+    assert not torch.allclose(_seeded(new.eval(), batch), _seeded(loaded, batch))
 
 
 def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
@@ -298,5 +321,5 @@ def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
     payload = torch.load(path, weights_only=True)
     payload["format_version"] = 99
     torch.save(payload, path)
-    with pytest.raises(UserError, match=r"m\.pt: checkpoint format version 99, this wagdat reads versions 1, 2"):
+    with pytest.raises(UserError, match=r"m\.pt: checkpoint format version 99, this wagdat reads versions 1, 2, 3"):
         load_predictor(path)

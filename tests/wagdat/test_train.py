@@ -324,6 +324,23 @@ def test_context_pipeline_trains(dataset: Path, tmp_path: Path) -> None:
     assert payload["meta"]["config"]["data"]["patch_size"] == 4
 
 
+def test_mixed_buckets_hold_every_network(dataset: Path) -> None:
+    from wagdat.train import DistInfo, _make_loader, make_torch_dataset, open_dataset
+
+    train_split = open_dataset(dataset).split("train")
+    ds = torch.utils.data.Subset(make_torch_dataset(train_split), list(range(0, len(train_split.t0), 2)))
+    sources = np.asarray(train_split.source_id)[ds.indices]
+    for mix in (False, True):
+        _, sampler = _make_loader(ds, None, 8, True, 0, DistInfo(), 0, 50, mix)
+        batches = list(sampler)
+        assert sorted(i for b in batches for i in b) == list(range(len(ds)))
+        if mix:  # every full batch holds both networks; the sampler got the Subset's own sources
+            assert sampler.groups is not None and np.array_equal(sampler.groups, sources)
+            assert all(len(set(sources[b])) == 2 for b in batches if len(b) == 8)
+        else:
+            assert sampler.groups is None
+
+
 # --- bad input --------------------------------------------------------------------------------------------------
 
 

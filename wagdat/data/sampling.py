@@ -6,9 +6,17 @@ sampler shuffles the scenes, cuts the shuffled order into pools of ``pool_batche
 scene size, cuts it into batches and shuffles the batches: each batch holds scenes of similar size, the epoch still
 visits every scene once in a random order, and a pool of 50 batches keeps the batches' mix close to the data's.
 
+With ``groups`` (the scenes' network, ``SceneSet.source_id``) a pool is sorted by each scene's size *rank within
+its group* instead of its raw size, so every batch holds each group in its share of the pool, at a similar
+quantile of that group's sizes. Sorting by raw size alone puts one network in most batches when networks differ
+in size (SUMO training split: 46 vehicles per highway-ramp scene, 30 per roundabout scene, 24 per intersection
+scene), and a model trained on such batches learnt a steering bias at the first step (measured: README, "Known
+limits"); a plain shuffle has none.
+
 Measured with ``padded_pairs`` over one epoch of each sampler: the padded pair count ``sum_b B * N_b^2`` drops
 7.7-8.0x on the ETH/UCY folds' training splits (5.0x on the univ fold's, whose scenes are smaller) at 64 scenes
-per batch, and 2.3x on the SUMO training split at 16.
+per batch, and 2.3x on the SUMO training split at 16 (28.2 -> 12.3 million pairs per epoch; with the networks as
+groups 20.3 million, and the largest network's share of a batch 0.38 on average against 0.74 by raw size).
 
 Under DistributedDataParallel every rank draws the same batch order (same seed and epoch) and takes batches
 ``rank, rank + world, ...`` of it, truncated to the same count on every rank.
@@ -32,6 +40,8 @@ class SizeBucketBatchSampler(torch.utils.data.Sampler[list[int]]):
         seed: with ``set_epoch``, fixes the order of an epoch.
         pool_batches: batches per sorted pool (1: plain shuffled batches).
         rank, world_size: this process's share under DDP.
+        groups: optional group label per dataset index (e.g. the network); batches then mix the groups in
+            their shares of each pool, sorted by size within each group (module docstring).
     """
 
     def __init__(
@@ -43,12 +53,16 @@ class SizeBucketBatchSampler(torch.utils.data.Sampler[list[int]]):
         pool_batches: int = 50,
         rank: int = 0,
         world_size: int = 1,
+        groups: Sequence[int] | np.ndarray | None = None,
     ) -> None:
         if batch_size < 1 or pool_batches < 1:
             raise ValueError(f"batch_size and pool_batches must be >= 1, got {batch_size}, {pool_batches}")
         if not 0 <= rank < world_size:
             raise ValueError(f"rank {rank} outside world size {world_size}")
         self.sizes = np.asarray(sizes, dtype=np.int64)
+        self.groups = None if groups is None else np.asarray(groups, dtype=np.int64)
+        if self.groups is not None and self.groups.shape != self.sizes.shape:
+            raise ValueError(f"groups has {self.groups.shape} entries for {self.sizes.shape} scenes")
         self.batch_size, self.shuffle, self.seed = batch_size, shuffle, seed
         self.pool_batches, self.rank, self.world_size = pool_batches, rank, world_size
         self.epoch = 0
@@ -66,9 +80,22 @@ class SizeBucketBatchSampler(torch.utils.data.Sampler[list[int]]):
         batches: list[list[int]] = []
         for start in range(0, n, pool):
             chunk = order[start : start + pool]
-            chunk = chunk[np.argsort(self.sizes[chunk], kind="stable")]
+            chunk = chunk[np.argsort(self._sort_keys(chunk), kind="stable")]
             batches += [chunk[i : i + self.batch_size].tolist() for i in range(0, len(chunk), self.batch_size)]
         return [batches[i] for i in rng.permutation(len(batches))]
+
+    def _sort_keys(self, chunk: np.ndarray) -> np.ndarray:
+        """Raw sizes, or with groups each scene's size quantile within its group in this chunk."""
+        if self.groups is None:
+            return self.sizes[chunk]
+        keys = np.empty(len(chunk), dtype=np.float64)
+        labels = self.groups[chunk]
+        for g in np.unique(labels):
+            where = np.flatnonzero(labels == g)
+            ranks = np.empty(len(where), dtype=np.float64)
+            ranks[np.argsort(self.sizes[chunk[where]], kind="stable")] = np.arange(len(where))
+            keys[where] = (ranks + 0.5) / len(where)
+        return keys
 
     def __iter__(self) -> Iterator[list[int]]:
         batches = self._all_batches()

@@ -95,9 +95,11 @@ class BicycleDecoder(nn.Module):
         max_steer: float = 0.6,
         substeps: int = 2,
         max_lat_accel: float | None = 4.0,
+        scale_steer_rate: bool = False,
     ) -> None:
         super().__init__()
         self.core = _GRUCore(in_dim, hidden, 2, input_every_step)
+        self.scale_steer_rate = scale_steer_rate
         self.max_accel, self.max_decel, self.max_steer_rate = max_accel, max_decel, max_steer_rate
         self.max_steer, self.substeps, self.max_lat_accel = max_steer, substeps, max_lat_accel
         # Zero initial controls: the untrained decoder rolls the bicycle on at constant speed and steering.
@@ -113,7 +115,7 @@ class BicycleDecoder(nn.Module):
         raw = self.core(x, steps)  # [M, T, 2]
         controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
         poses, states = rollout_bicycle_states(
-            initial, controls, dt, l_f, l_r, self.max_steer, self.substeps, self.max_lat_accel
+            initial, controls, dt, l_f, l_r, self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate
         )
         speeds = torch.stack([s.v for s in states], dim=-1)  # [M, T]
         return poses, controls, speeds

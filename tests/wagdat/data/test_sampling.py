@@ -48,3 +48,27 @@ def test_no_shuffle_keeps_the_order() -> None:
 def test_bad_arguments(kwargs: dict) -> None:
     with pytest.raises(ValueError):
         SizeBucketBatchSampler([1, 2], **{"batch_size": 2, **kwargs})
+
+
+def test_groups_mix_every_batch_in_their_shares_while_grouping_sizes() -> None:
+    # Two "networks": group 1's scenes are all larger than group 0's, so sorting by raw size alone puts every
+    # batch (but the one at the boundary) in a single group.
+    rng = np.random.default_rng(1)
+    groups = rng.permutation(np.repeat([0, 1], 800))
+    sizes = np.where(groups == 1, rng.integers(40, 60, 1600), rng.integers(5, 30, 1600))
+    by_size = list(SizeBucketBatchSampler(sizes, 16, seed=2, pool_batches=50))
+    mixed = list(SizeBucketBatchSampler(sizes, 16, seed=2, pool_batches=50, groups=groups))
+    assert sorted(i for b in mixed for i in b) == list(range(1600))
+    share = lambda batches: np.array([np.mean(groups[b]) for b in batches if len(b) == 16])  # noqa: E731
+    assert np.mean((share(by_size) == 0) | (share(by_size) == 1)) > 0.9
+    assert np.all((share(mixed) > 0.2) & (share(mixed) < 0.8))
+    # Still grouped by size within each group: far less padding than plain shuffled batches.
+    plain = list(SizeBucketBatchSampler(sizes, 16, seed=2, pool_batches=1))
+    within = [np.ptp(sizes[b][groups[b] == 0]) for b in mixed if len(b) == 16]
+    within_plain = [np.ptp(sizes[b][groups[b] == 0]) for b in plain if len(b) == 16]
+    assert np.mean(within) * 3 < np.mean(within_plain)
+
+
+def test_groups_must_match_the_sizes() -> None:
+    with pytest.raises(ValueError, match="groups"):
+        SizeBucketBatchSampler([1, 2, 3], 2, groups=[0, 1])
