@@ -102,10 +102,9 @@ class TrainSettings:
         bucket_pool_batches: batches per size-sorted pool of ``SizeBucketBatchSampler`` (each training batch
             holds scenes of similar agent count, so it pads less); 0: plain shuffled batches.
         bucket_mix_sources: with bucketing, sort each pool by size within each source (network or scene) so
-            every batch mixes the sources in their shares (the vehicle configs: by raw size, most SUMO batches
-            hold one network, which taught the model a first-step steering bias; README, "Known limits").
-            ``False`` (default): by raw size, which on ETH/UCY keeps the crowds together (8x cheaper steps
-            than mixing them into every batch).
+            every batch mixes the sources in their shares (the vehicle config: by raw size most SUMO batches hold
+            one network). ``False`` (default): by raw size, which on ETH/UCY keeps the crowds together (8x
+            cheaper steps than mixing them into every batch, measured on the eth fold).
     """
 
     lr: float = 1e-3

@@ -10,8 +10,7 @@ With ``groups`` (the scenes' network, ``SceneSet.source_id``) a pool is sorted b
 its group* instead of its raw size, so every batch holds each group in its share of the pool, at a similar
 quantile of that group's sizes. Sorting by raw size alone puts one network in most batches when networks differ
 in size (SUMO training split: 46 vehicles per highway-ramp scene, 30 per roundabout scene, 24 per intersection
-scene), and a model trained on such batches learnt a steering bias at the first step (measured: README, "Known
-limits"); a plain shuffle has none.
+scene), so most updates see a single network; with groups every update sees all three.
 
 Measured with ``padded_pairs`` over one epoch of each sampler: the padded pair count ``sum_b B * N_b^2`` drops
 7.7-8.0x on the ETH/UCY folds' training splits (5.0x on the univ fold's, whose scenes are smaller) at 64 scenes
