@@ -53,7 +53,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         runs: Path = typer.Option(Path("runs/pedestrians"), "--runs", help="The output of `pedestrians train`."),
         models_dir: Path = typer.Option(Path("models"), "--models-dir", help="Where the service finds models."),
         folds: str = typer.Option("all", "--folds", help="Comma-separated folds."),
-        run: str = typer.Option("wagdat", "--run", help="Which trained run to ship."),
+        run: str = typer.Option("wagdat-k20", "--run", help="Which trained run to ship."),
     ) -> None:
         """Ship each fold's model as MODELS_DIR/wagdat-ped-FOLD.pt (served under that name)."""
         from wagdat.data.eth_ucy import FOLDS

@@ -38,9 +38,9 @@ from wagdat.io import atomic_write_json, atomic_write_text
 
 logger = logging.getLogger(__name__)
 
-# run name -> its training config (in wagdat/configs); "wagdat" is the shipped variant T, "wagdat-tc" and
-# "wagdat-tc-noatt" the T+C and T+C w/o attention ablations, "wagdat-k20" T with the variety term over 20 samples
-# (the objective experiment); all at the same budget.
+# run name -> its training config (in wagdat/configs); "wagdat-k20" is the shipped model (variant T with the
+# variety term over 20 samples), "wagdat" the same with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C
+# and T+C w/o attention ablations; all at the same budget.
 FOLD_CONFIGS = {
     "wagdat": "pedestrians.toml",
     "wagdat-tc": "pedestrians_TC.toml",
@@ -53,10 +53,10 @@ FOLD_CONFIGS = {
 }
 BUILTIN_BASELINES = ("cvm", "cvm-s", "lr")
 DISPLAY_NAMES = {
-    "wagdat": "Social-WaGDAT T (shipped)",
+    "wagdat": "Social-WaGDAT T (variety K = 4)",
     "wagdat-tc": "Social-WaGDAT T+C",
     "wagdat-tc-noatt": "Social-WaGDAT T+C w/o attention",
-    "wagdat-k20": "Social-WaGDAT T, variety K = 20",
+    "wagdat-k20": "Social-WaGDAT T, variety K = 20 (shipped)",
 }
 DONE_FILE = "done.json"
 K = 20
@@ -213,7 +213,7 @@ def evaluate_folds(
 
 
 def export_models(
-    runs_dir: Path, models_dir: Path, folds: Sequence[str] = FOLDS, run: str = "wagdat", prefix: str = "wagdat-ped"
+    runs_dir: Path, models_dir: Path, folds: Sequence[str] = FOLDS, run: str = "wagdat-k20", prefix: str = "wagdat-ped"
 ) -> list[Path]:
     """Copy each fold's ``best.pt`` of ``run`` to ``models_dir/PREFIX-FOLD.pt`` (atomically), after loading it.
 
