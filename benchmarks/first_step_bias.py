@@ -18,7 +18,6 @@ import argparse
 import torch
 
 from wagdat.checkpoint import load_predictor
-from wagdat.evaluate import _scene_networks
 from wagdat.layout import HEADING, SPEED, XY
 from wagdat.nn.features import rotate
 from wagdat.train import DataSettings, make_collator, make_torch_dataset, open_dataset
@@ -36,7 +35,7 @@ def main() -> None:
     torch.set_num_threads(1)
     data = open_dataset(args.dataset)
     split = data.split("test")
-    networks = _scene_networks(split)
+    networks = [split.source_of(i) for i in range(len(split))]  # each test scene's network
     ds = make_torch_dataset(split)
     collate = make_collator(data.maps, DataSettings(), not args.no_context)
     print(
