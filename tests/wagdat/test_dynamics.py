@@ -78,8 +78,7 @@ def test_lateral_jerk_bound_scales_the_steering_rate_with_speed() -> None:
         assert float(fixed.delta) == pytest.approx(fixed_delta)
         assert float(scaled.delta) == pytest.approx(scaled_delta)
     # At 25 m/s a 0.03 rad/s rate held for 0.5 s (below the bound): v^2 / L * rate * t^3 / 6 = 0.145 m sideways
-    # with the fixed bound, 35x less with the scaled one; the lateral jerk v^2 / L * rate * bound / max_steer at
-    # the full rate of 1 rad/s stays under 4 * 1 / 0.6.
+    # with the fixed bound, 35x less with the scaled one.
     controls = torch.tensor([[0.0, 0.03]], dtype=torch.float64)
     lat = {}
     for scale in (False, True):
@@ -88,7 +87,12 @@ def test_lateral_jerk_bound_scales_the_steering_rate_with_speed() -> None:
     by_hand = 625 / 2.7 * 0.03 * 0.125 / 6
     assert lat[False] == pytest.approx(by_hand, rel=0.05)
     assert lat[True] == pytest.approx(by_hand * math.atan(10.8 / 625) / 0.6, rel=0.05)
-    assert 625 / 2.7 * 1.0 * math.atan(10.8 / 625) / 0.6 < 4.0 / 0.6
+    # The full rate (1 rad/s) at 15, 25 and 35 m/s: the lateral jerk v^2 / L * delta_dot stays under 4 * 1 / 0.6.
+    for v in (15.0, 25.0, 35.0):
+        step = bicycle_step(
+            _state((), v=v), torch.tensor([0.0, 1.0], dtype=torch.float64), 0.01, l_f, l_r, 0.6, 4.0, True
+        )
+        assert v**2 / 2.7 * float(step.delta) / 0.01 <= 4.0 / 0.6 + 1e-9
 
 
 def test_wrap_angle_range() -> None:
