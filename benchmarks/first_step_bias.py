@@ -4,8 +4,8 @@ For the first ``--scenes`` test scenes of each network, the samples' mean positi
 each vehicle's own frame at the prediction time (x along its heading, y to its left) for the vehicles faster
 than ``--min-speed`` that have a first future step; the script prints the samples' mean lateral offset, the
 truth's, their spread over vehicles, and the samples' mean along-track error. A model with a steering bias shows
-a lateral offset the truth does not have (the 30-minute run on size-bucketed batches: 0.26 m on the highway
-ramp).
+a lateral offset the truth does not have (the model trained with the steering rate's fixed bound, shipped before
+``decoder.steer_rate_bound``: 0.26 m on the highway ramp).
 
     python benchmarks/first_step_bias.py --checkpoint models/wagdat.pt [--checkpoint runs/x/best.pt] \
         [--dataset data/sumo] [--scenes 12] [--min-speed 5]

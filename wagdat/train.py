@@ -28,7 +28,7 @@ import os
 import sys
 import time
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -538,23 +538,29 @@ def _subset_indices(n: int, limit: int, seed: int) -> list[int]:
     return sorted(torch.randperm(n, generator=g)[:limit].tolist())
 
 
-def _scene_sizes(dataset: torch.utils.data.Dataset) -> np.ndarray | None:
-    """Agents per scene of a ``SceneDataset`` (or a ``Subset`` of one); ``None`` for other datasets."""
+def _per_scene(dataset: torch.utils.data.Dataset, field: Callable[[Any], Any]) -> np.ndarray | None:
+    """``field(scene_set)``, one value per scene, of a ``SceneDataset`` or a ``Subset`` of one (``None`` when the
+    dataset has no scene set or ``field`` gives ``None``)."""
     if isinstance(dataset, torch.utils.data.Subset):
-        inner = _scene_sizes(dataset.dataset)
+        inner = _per_scene(dataset.dataset, field)
         return None if inner is None else inner[np.asarray(dataset.indices, dtype=np.int64)]
     scenes = getattr(dataset, "scenes", None)
-    offsets = getattr(scenes, "scene_offsets", None)
+    values = None if scenes is None else field(scenes)
+    return None if values is None else np.asarray(values)
+
+
+def _scene_sizes(dataset: torch.utils.data.Dataset) -> np.ndarray | None:
+    """Agents per scene."""
+    return _per_scene(dataset, lambda scenes: _diff_or_none(getattr(scenes, "scene_offsets", None)))
+
+
+def _diff_or_none(offsets: Any) -> np.ndarray | None:
     return None if offsets is None else np.diff(np.asarray(offsets))
 
 
 def _scene_sources(dataset: torch.utils.data.Dataset) -> np.ndarray | None:
-    """The source (network or scene) id of each scene of a ``SceneDataset`` or a ``Subset`` of one."""
-    if isinstance(dataset, torch.utils.data.Subset):
-        inner = _scene_sources(dataset.dataset)
-        return None if inner is None else inner[np.asarray(dataset.indices, dtype=np.int64)]
-    source_id = getattr(getattr(dataset, "scenes", None), "source_id", None)
-    return None if source_id is None else np.asarray(source_id)
+    """The source (network or scene) id of each scene."""
+    return _per_scene(dataset, lambda scenes: getattr(scenes, "source_id", None))
 
 
 def _make_loader(
