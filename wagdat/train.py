@@ -82,7 +82,7 @@ class TrainSettings:
     """``[train]``: the optimisation schedule.
 
     Attributes:
-        lr: Adam learning rate (1e-3, the paper's).
+        lr: Adam learning rate (1e-3, the paper's); on ``--resume`` it replaces the stored optimizer's rate.
         weight_decay: Adam L2 penalty (0: none).
         batch_size: scenes per step (per process under DDP).
         epochs: the most epochs to run (early stopping or the time budget may end sooner).
@@ -96,8 +96,8 @@ class TrainSettings:
         context_dropout: probability of hiding a scene's context map during training (``context_valid`` False),
             so the model also learns the no-map case.
         grad_clip: clip the gradients' global L2 norm to this (0: no clipping).
-        max_train_minutes: wall-clock budget for the whole run in minutes (0: none); when reached, the epoch
-            ends early, is validated and saved, and training stops.
+        max_train_minutes: wall-clock budget for the whole run in minutes (0: none), counted over every
+            ``--resume`` of it; when reached, the epoch ends early, is validated and saved, and training stops.
         num_workers: DataLoader worker processes (0: collate in the training process).
         bucket_pool_batches: batches per size-sorted pool of ``SizeBucketBatchSampler`` (each training batch
             holds scenes of similar agent count, so it pads less); 0: plain shuffled batches.
@@ -752,6 +752,11 @@ def train(
     wall_before = 0.0
     if resume_state is not None:
         optimizer.load_state_dict(resume_state["optimizer"])
+        # The config's learning rate wins over the stored one, so a resumed run can continue at a lower rate.
+        for group in optimizer.param_groups:
+            if group["lr"] != settings.lr and dist.is_main:
+                logger.info("resumed optimizer: learning rate %g -> %g (config)", group["lr"], settings.lr)
+            group["lr"] = settings.lr
         history = list(resume_state["history"])
         best = dict(resume_state["best"])
         start_epoch = int(resume_state["epoch"]) + 1

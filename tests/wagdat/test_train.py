@@ -297,6 +297,19 @@ def test_train_writes_checkpoints_and_resume_continues(dataset: Path, tmp_path: 
     assert after["meta"]["epochs"] == 3 and not torch.equal(after["state_dict"]["offset"], before)
 
 
+def test_resume_with_a_new_config_takes_its_learning_rate(dataset: Path, tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    first = write_config(tmp_path / "a.toml", train="lr = 0.05")
+    args = ["train", "--dataset", str(dataset), "--out", str(out)]
+    assert run_cli([*args, "--config", str(first), "--epochs", "1"]) == 0
+    assert torch.load(out / "train_state.pt", weights_only=True)["optimizer"]["param_groups"][0]["lr"] == 0.05
+    second = write_config(tmp_path / "b.toml", train="lr = 0.01")
+    assert run_cli([*args, "--config", str(second), "--resume"]) == 0
+    state = torch.load(out / "train_state.pt", weights_only=True)
+    assert state["epoch"] == 2 and state["optimizer"]["param_groups"][0]["lr"] == 0.01
+    assert [e["epoch"] for e in json.loads((out / "history.json").read_text())["epochs"]] == [1, 2]
+
+
 def test_early_stopping_and_time_budget(dataset: Path, tmp_path: Path) -> None:
     frozen = TrainConfig.from_toml(write_config(tmp_path / "c.toml", model_extra="learn = false", train="patience = 1"))
     result = train(dataset, frozen.replace_train(epochs=5), tmp_path / "a", device="cpu")
