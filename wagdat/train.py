@@ -361,8 +361,12 @@ def make_collator(
 
 
 def maps_state(maps: Mapping[str, Any]) -> dict[str, Any]:
-    """The context maps as plain dicts of tensors (``ContextMap.to_state``), for checkpoints."""
-    return {name: cmap.to_state() for name, cmap in maps.items()}
+    """The context maps as plain dicts of float16 tensors (``ContextMap.to_state``), for checkpoints.
+
+    Float16 halves the shipped vehicle model (the maps are most of its bytes); the rounding (2.4e-4 on the
+    density, 0.016 m/s on the fastest velocity cell) is far below what the 1 m cells resolve.
+    """
+    return {name: cmap.to_state(half=True) for name, cmap in maps.items()}
 
 
 # ----------------------------------------------------------------------------------------------------------------

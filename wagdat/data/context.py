@@ -178,12 +178,18 @@ class ContextMap:
         """``build`` from state rows (heading radians, speed m/s): v = speed * (cos h, sin h)."""
         return cls.build(x, y, speed * np.cos(heading), speed * np.sin(heading), **kwargs)
 
-    def to_state(self) -> dict[str, Any]:
-        """A dict of tensors and plain values that ``torch.load(..., weights_only=True)`` reads back."""
+    def to_state(self, half: bool = False) -> dict[str, Any]:
+        """A dict of tensors and plain values that ``torch.load(..., weights_only=True)`` reads back.
+
+        With ``half`` the grids are stored as float16 (``from_state`` reads them back as float32): half the
+        bytes, at a rounding of at most 2.4e-4 on the density (in [0, 1]) and 0.016 m/s on a 43 m/s velocity
+        (float16 keeps 11 significant bits).
+        """
+        dtype = torch.float16 if half else self.density.dtype
         return {
             "format_version": CONTEXT_FORMAT_VERSION,
-            "density": self.density.contiguous(),
-            "velocity": self.velocity.contiguous(),
+            "density": self.density.to(dtype).contiguous(),
+            "velocity": self.velocity.to(dtype).contiguous(),
             "origin_xy": [float(self.origin_xy[0]), float(self.origin_xy[1])],
             "resolution": float(self.resolution),
             "name": str(self.name),

@@ -131,6 +131,20 @@ def test_state_roundtrip_weights_only_and_npz(tmp_path) -> None:
         ContextMap.from_state(state | {"format_version": 7})
 
 
+def test_half_state_reads_back_as_float32_within_rounding() -> None:
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(0, 40, 500), rng.uniform(0, 40, 500)
+    m = ContextMap.build(x, y, rng.uniform(-43, 43, 500), rng.uniform(-5, 5, 500), name="ramp")
+    state = m.to_state(half=True)
+    assert state["density"].dtype == torch.float16 and state["velocity"].dtype == torch.float16
+    back = ContextMap.from_state(state)
+    assert back.density.dtype == torch.float32 and back.velocity.dtype == torch.float32
+    assert float((back.density - m.density).abs().max()) <= 2.5e-4
+    # float16 rounds to 11 significant bits: a relative error of at most 2^-11.
+    assert torch.all((back.velocity - m.velocity).abs() <= m.velocity.abs() * 2.0**-11 + 1e-7)
+    assert float(m.velocity.abs().max()) > 20  # the bound was checked on fast cells too
+
+
 def test_patch_spec_validation() -> None:
     assert PatchSpec() == PatchSpec(size=16, resolution=1.0, forward_offset=4.0)
     with pytest.raises(ValueError, match="size"):
