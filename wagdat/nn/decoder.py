@@ -55,24 +55,24 @@ class _GRUCore(nn.Module):
         """``nn.GRU`` on the sequence ``[x, 0, 0, ...]`` from ``h = 0``, written out with the same weights.
 
         After the first step the input gates are just ``b_ih``, so the input projection runs once instead of T
-        times: about twice as fast as ``nn.GRU`` on CPU (measured, forward + backward), the same results to float
-        rounding.
+        times; at the first step ``h = 0``, so the hidden projection is just ``b_hh`` there. About twice as fast
+        as ``nn.GRU`` on CPU (measured, forward + backward), the same results to float rounding.
         """
         g = self.gru
         hid = self.hidden
         gi_first = torch.addmm(g.bias_ih_l0, x, g.weight_ih_l0.t())  # [M, 3H]
-        h = x.new_zeros(x.shape[0], hid)
         w_hh = g.weight_hh_l0.t()
-        outs = []
+        outs: list[Tensor] = []
         for t in range(steps):
             gi = gi_first if t == 0 else g.bias_ih_l0
-            gh = torch.addmm(g.bias_hh_l0, h, w_hh)  # [M, 3H]
+            # [M, 3H]; at t = 0 (h = 0) the bias alone, broadcast.
+            gh = g.bias_hh_l0.expand(x.shape[0], -1) if t == 0 else torch.addmm(g.bias_hh_l0, outs[-1], w_hh)
             # The reset and update gates in one op each: sigmoid over [M, 2H] (gate order r, z, n).
             rz = torch.sigmoid(gi[..., : 2 * hid] + gh[:, : 2 * hid])
             r, z = rz[:, :hid], rz[:, hid:]
             n = torch.tanh(torch.addcmul(gi[..., 2 * hid :], r, gh[:, 2 * hid :]))
-            h = torch.lerp(n, h, z)  # (1 - z) * n + z * h
-            outs.append(h)
+            # (1 - z) * n + z * h; at t = 0 (h = 0) just (1 - z) * n.
+            outs.append(n - z * n if t == 0 else torch.lerp(n, outs[-1], z))
         return torch.stack(outs, dim=1)  # [M, T, H]
 
 
