@@ -4,7 +4,8 @@
 then trains each (fold, model) pair in its own ``wagdat train`` process, ``--jobs`` at a time (one torch thread
 each on a CPU; ``--device auto`` uses a GPU where one is present). Runs are resumable: a pair that finished has a
 ``done.json`` beside its checkpoints and is skipped; one that was interrupted continues with ``--resume`` (its
-time budget counts across resumes). Each process logs to ``OUT/logs/FOLD-MODEL.log``; a progress bar counts the
+time budget counts across resumes), and so does a finished one that stopped on its time budget when the config's
+``max_train_minutes`` has been raised since. Each process logs to ``OUT/logs/FOLD-MODEL.log``; a progress bar counts the
 finished pairs.
 
 ``wagdat pedestrians evaluate`` scores each fold's test scene with ``wagdat.evaluate`` (best-of-20 per agent,
@@ -98,7 +99,19 @@ class FoldRun:
 
     @property
     def done(self) -> bool:
-        return (self.out / DONE_FILE).exists()
+        return (self.out / DONE_FILE).exists() and not self.budget_raised
+
+    @property
+    def budget_raised(self) -> bool:
+        """Finished on its time budget, and the model's config now gives it more: the run is continued."""
+        if not (self.out / DONE_FILE).exists():
+            return False
+        from wagdat.train import TrainConfig, budget_stop
+
+        stopped_at = budget_stop(self.out)
+        return stopped_at is not None and TrainConfig.from_toml(config_path(self.model)).train.max_train_minutes > (
+            stopped_at
+        )
 
 
 def ensure_dataset(root: Path, data_dir: Path, folds: Sequence[str]) -> None:
@@ -117,6 +130,8 @@ def _train_one(run: FoldRun, data_dir: Path, device: str, threads: int) -> tuple
     cmd = [sys.executable, "-m", "wagdat.cli", "train", "--dataset", str(data_dir / run.fold), "--out", str(run.out)]
     if (run.out / "last.pt").exists() and (run.out / "train_state.pt").exists():
         cmd.append("--resume")
+        if run.budget_raised:  # the config's larger budget (and the rest of it) replaces the stored one
+            cmd += ["--config", str(config_path(run.model))]
     else:
         cmd += ["--config", str(config_path(run.model))]
     cmd += ["--device", device, "--threads", str(threads)]

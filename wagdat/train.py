@@ -535,6 +535,17 @@ def _load_train_state(path: Path) -> dict[str, Any]:
     return state
 
 
+def budget_stop(out_dir: str | os.PathLike) -> float | None:
+    """The time budget (minutes) a finished run in ``out_dir`` stopped on, or ``None`` if it stopped otherwise.
+
+    Raising ``max_train_minutes`` above it and resuming with the new config continues such a run.
+    """
+    state = _load_train_state(Path(out_dir) / STATE_FILE)
+    if not str(state.get("stopped_because", "")).startswith("time budget"):
+        return None
+    return float(state["config"]["train"]["max_train_minutes"])
+
+
 def _subset_indices(n: int, limit: int, seed: int) -> list[int]:
     if limit <= 0 or limit >= n:
         return list(range(n))

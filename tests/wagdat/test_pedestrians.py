@@ -170,3 +170,32 @@ def test_train_and_evaluate_one_fold_end_to_end(tmp_path: Path, monkeypatch: pyt
     assert registry.models["wagdat-ped-eth"].info.kind == "pedestrian"
     with pytest.raises(UserError, match="missing"):
         export_models(runs, tmp_path / "models", ["hotel"])
+
+
+def test_a_raised_time_budget_continues_finished_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _fake_root(tmp_path / "root")
+    config = tmp_path / "budget.toml"
+
+    def write(minutes: float) -> None:
+        config.write_text(
+            '[model]\nname = "mm-mlp"\n[train]\nepochs = 5\nbatch_size = 4\nthreads = 1\n'
+            f'max_train_minutes = {minutes}\n[data]\ncontext = "off"\n'
+        )
+
+    monkeypatch.setattr("wagdat.pedestrians.config_path", lambda model: config)
+    runs = tmp_path / "runs"
+
+    def train_epochs() -> tuple[list[dict], list[int]]:
+        summary = train_folds(tmp_path / "root", tmp_path / "data", runs, ["eth"], ["mm-mlp"], jobs=1, device="cpu")
+        history = json.loads((runs / "eth" / "mm-mlp" / "history.json").read_text())
+        return summary["runs"], [e["epoch"] for e in history["epochs"]]
+
+    write(1e-6)  # stops on the budget after one update
+    done, epochs = train_epochs()
+    assert [r["rc"] for r in done] == [0] and epochs == [1]
+    assert train_epochs() == ([], [1])  # the same budget: finished, skipped
+    write(2e-6)  # a larger budget continues the run where it stopped (one more update: the budget counts both)
+    done, epochs = train_epochs()
+    assert [r["rc"] for r in done] == [0] and epochs == [1, 2]
+    assert "--resume --config" in (runs / "logs" / "eth-mm-mlp.log").read_text()
+    assert train_epochs() == ([], [1, 2])
