@@ -109,9 +109,9 @@ class FoldRun:
         from wagdat.train import TrainConfig, budget_stop
 
         stopped_at = budget_stop(self.out)
-        return stopped_at is not None and TrainConfig.from_toml(config_path(self.model)).train.max_train_minutes > (
-            stopped_at
-        )
+        if stopped_at is None:
+            return False
+        return TrainConfig.from_toml(config_path(self.model)).train.max_train_minutes > stopped_at
 
 
 def ensure_dataset(root: Path, data_dir: Path, folds: Sequence[str]) -> None:
