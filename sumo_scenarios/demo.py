@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 import signal
 import socket
 import subprocess
@@ -34,6 +35,10 @@ FALLBACK_MODELS = ("cvm", "lr")
 # horizon, so this halves the service's load at little cost in statistics, and keeps the demo within 5 minutes
 # on 2 shared cores (measured: 4 min 13 s with 0.5 s, cvm + lr, 120 s per scenario, on a busy machine).
 DEMO_PERIOD_S = 1.0
+# torch threads of the service started here (unless WAGDAT_TORCH_THREADS is set): SUMO and the co-simulation
+# client keep the other core busy, and a second thread only makes the two contend (measured on the 2-core
+# machine with benchmarks/cosim_speed.py, roundabout, pipeline 2: 16.1x / 16.3x real time with 1, 12.5x with 2).
+SERVICE_TORCH_THREADS = 1
 
 
 def free_port() -> int:
@@ -58,7 +63,8 @@ def serve(
     """Run ``wagdat serve`` on loopback for the duration of the block; yields its base URL.
 
     The service runs in its own session, so a Ctrl-C reaches this process only, and it is stopped here (SIGTERM,
-    then SIGKILL) however the block ends.
+    then SIGKILL) however the block ends. It gets ``SERVICE_TORCH_THREADS`` torch threads unless the environment
+    sets ``WAGDAT_TORCH_THREADS``.
 
     Args:
         model_dir: ``--model-dir`` (``None``: the service's default, ``<repo>/models``).
@@ -75,8 +81,10 @@ def serve(
         cmd += ["--model-dir", str(model_dir)]
     log_path.parent.mkdir(parents=True, exist_ok=True)
     url = f"http://127.0.0.1:{port}"
+    env = {**os.environ}
+    env.setdefault("WAGDAT_TORCH_THREADS", str(SERVICE_TORCH_THREADS))
     with open(log_path, "wb") as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True, env=env)
     try:
         with ServiceClient(url, connect_timeout_s=1.0, retries=0) as client:
             deadline = time.monotonic() + ready_timeout_s

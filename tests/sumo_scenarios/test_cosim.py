@@ -119,6 +119,31 @@ def test_choose_models_falls_back_to_builtins() -> None:
 # --- buffers ------------------------------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize(("preset", "expected"), [(None, "1"), ("3", "3")])
+def test_serve_gives_the_service_one_torch_thread_unless_set(
+    preset: str | None, expected: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    seen: dict[str, str] = {}
+
+    class Exited:
+        returncode = 2
+
+        def __init__(self, cmd: list[str], env: dict[str, str], **kwargs: object) -> None:
+            seen.update(env)
+
+        def poll(self) -> int:
+            return self.returncode
+
+    if preset is None:
+        monkeypatch.delenv("WAGDAT_TORCH_THREADS", raising=False)
+    else:
+        monkeypatch.setenv("WAGDAT_TORCH_THREADS", preset)
+    monkeypatch.setattr("sumo_scenarios.demo.subprocess.Popen", Exited)
+    with pytest.raises(UserError, match="exited with code 2"), serve(None, tmp_path / "s.log", port=free_port()):
+        pass
+    assert seen["WAGDAT_TORCH_THREADS"] == expected
+
+
 def test_state_ring_gather_rejects_stale_entries() -> None:
     ring = StateRing(capacity=4, slots=2)
     for step in range(1, 7):  # slot 0 written at steps 1..6, slot 1 only at step 6
