@@ -3,10 +3,10 @@
 ``wagdat pedestrians train`` converts the benchmark (``wagdat data eth-ucy``) when its dataset folder is missing,
 then trains each (fold, model) pair in its own ``wagdat train`` process, ``--jobs`` at a time (one torch thread
 each on a CPU; ``--device auto`` uses a GPU where one is present). Runs are resumable: a pair that finished has a
-``done.json`` beside its checkpoints and is skipped; one that was interrupted continues with ``--resume`` (its
-time budget counts across resumes), and so does a finished one that stopped on its time budget when the config's
-``max_train_minutes`` has been raised since. Each process logs to ``OUT/logs/FOLD-MODEL.log``; a progress bar counts the
-finished pairs.
+``done.json`` beside its checkpoints and is skipped; one that was interrupted continues with ``--resume`` under
+the model's current config (its time budget counts across resumes), and so does a finished one that stopped on
+its time budget when the config's ``max_train_minutes`` has been raised since. Each process logs to
+``OUT/logs/FOLD-MODEL.log``; a progress bar counts the finished pairs.
 
 ``wagdat pedestrians evaluate`` scores each fold's test scene with ``wagdat.evaluate`` (best-of-20 per agent,
 the ADE-best sample's FDE, K = 1 at the prior's mean, KDE-NLL, cross-collision) for the trained models and the
@@ -41,7 +41,7 @@ logger = logging.getLogger(__name__)
 
 # run name -> its training config (in wagdat/configs); "wagdat-k20" is the shipped model (variant T with the
 # variety term over 20 samples), "wagdat" the same with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C
-# and T+C w/o attention ablations; all at the same budget.
+# and T+C w/o attention ablations (10 minutes per fold; the shipped one 20, the baselines 2).
 FOLD_CONFIGS = {
     "wagdat": "pedestrians.toml",
     "wagdat-tc": "pedestrians_TC.toml",
@@ -130,11 +130,8 @@ def _train_one(run: FoldRun, data_dir: Path, device: str, threads: int) -> tuple
     cmd = [sys.executable, "-m", "wagdat.cli", "train", "--dataset", str(data_dir / run.fold), "--out", str(run.out)]
     if (run.out / "last.pt").exists() and (run.out / "train_state.pt").exists():
         cmd.append("--resume")
-        if run.budget_raised:  # the config's larger budget (and the rest of it) replaces the stored one
-            cmd += ["--config", str(config_path(run.model))]
-    else:
-        cmd += ["--config", str(config_path(run.model))]
-    cmd += ["--device", device, "--threads", str(threads)]
+    # A resumed run takes the model's config as it is now (a raised budget, say); the trainer counts the time spent.
+    cmd += ["--config", str(config_path(run.model)), "--device", device, "--threads", str(threads)]
     env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads)}
     run.log.parent.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
