@@ -1,15 +1,17 @@
 """Dynamic batching: concurrent compatible requests share one forward pass on the inference thread.
 
-One asyncio task owns a FIFO of jobs. It takes the oldest job and, when batching is on and the job has no seed,
-merges every waiting job for the same (model, K, horizon) into it, up to ``max_batch_scenes`` scenes; while other
-prediction requests are still arriving (received by the server but not yet queued) it waits up to the batching
-window for them, so a lone request is never delayed. The merged scenes run as one ``SceneBatch`` on the single
-inference thread (the event loop never blocks), and the samples are split back per request.
+One asyncio task owns a FIFO of jobs. It takes the oldest job and, when batching is on, merges every waiting job
+for the same (model, K, horizon) into it, up to ``max_batch_scenes`` scenes; while other prediction requests are
+still arriving (received by the server but not yet queued) it waits up to the batching window for them, so a lone
+request is never delayed. The merged scenes run as one ``SceneBatch`` on the single inference thread (the event
+loop never blocks), and the samples are split back per request.
 
-Seeded requests always run alone: a seed fixes the samples of a request only for the batch shape it was drawn
-with, so running alone is what makes "the same request with the same seed gives the same samples" hold whatever
-else arrives at the same time. A merged pass that fails is retried request by request, so one bad request cannot
-fail its neighbours.
+Seeded requests merge too: the predictor gets one generator per scene (``wagdat.predictor.Randomness``), each
+seeded request's scenes drawing from one generator seeded with its seed, so "the same request with the same seed
+gives the same samples" holds whatever else shares its forward pass (to float rounding: a batched matrix product
+may round a row differently, ~1e-6 relative). A client that keeps several seeded requests in flight, such as the
+co-simulation, gets them merged when they queue. A merged pass that fails is retried request by request, so one
+bad request cannot fail its neighbours.
 
 The queue is bounded: past ``max_queue`` waiting jobs ``submit`` raises ``QueueFull`` (the route answers 503
 with ``Retry-After``).
@@ -147,7 +149,7 @@ class DynamicBatcher:
         kept: collections.deque[_Job] = collections.deque()
         while self._pending:
             job = self._pending.popleft()
-            if job.seed is None and job.key == key and scenes + len(job.scenes) <= self._max_batch_scenes:
+            if job.key == key and scenes + len(job.scenes) <= self._max_batch_scenes:
                 group.append(job)
                 scenes += len(job.scenes)
             else:
@@ -158,7 +160,7 @@ class DynamicBatcher:
     async def _collect(self) -> list[_Job]:
         first = self._pending.popleft()
         group = [first]
-        if not self._enabled or first.seed is not None:
+        if not self._enabled:
             return group
         scenes = self._take_compatible(group, len(first.scenes))
         deadline = time.monotonic() + self._window_s
@@ -197,7 +199,8 @@ class DynamicBatcher:
         scenes = [scene for job in group for scene in job.scenes]
         start = time.perf_counter()
         try:
-            merged = first.model.predict_scenes(scenes, first.num_samples, first.horizon_steps, first.seed)
+            seeds = [(job.seed, len(job.scenes)) for job in group]
+            merged = first.model.predict_scenes(scenes, first.num_samples, first.horizon_steps, seeds)
         except Exception as exc:
             if len(group) == 1:
                 return [exc]

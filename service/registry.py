@@ -12,7 +12,7 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,7 +22,7 @@ import torch
 from service.convert import ConvertedScenes, samples_to_scenes, scenes_to_batch, warmup_scene
 from service.schemas import SceneInput
 from wagdat.errors import UserError
-from wagdat.predictor import Predictor, PredictorInfo
+from wagdat.predictor import Predictor, PredictorInfo, Randomness
 
 logger = logging.getLogger(__name__)
 
@@ -57,9 +57,20 @@ class ServedModel:
         return self.predictor.info
 
     def predict_scenes(
-        self, scenes: list[SceneInput], num_samples: int, horizon_steps: int, seed: int | None
+        self,
+        scenes: list[SceneInput],
+        num_samples: int,
+        horizon_steps: int,
+        seeds: Sequence[tuple[int | None, int]] | None = None,
     ) -> list[dict[str, Any]]:
         """Run the predictor on request scenes (blocking: call it from the inference thread).
+
+        Args:
+            scenes: the scenes of one request or of several merged ones, in order.
+            seeds: ``(seed, number of scenes)`` per request, in the same order; a seeded request's scenes draw
+                their samples one scene after the other from one generator seeded with it, so its samples are
+                the same whether it runs alone or merged with others (to float rounding), and unseeded ones
+                draw from torch's global generator (``None``: no request is seeded).
 
         Returns:
             One ``ScenePrediction``-shaped dict per scene, in order.
@@ -68,7 +79,15 @@ class ServedModel:
             NonFinitePrediction: when a real agent's samples hold NaN or infinity.
         """
         converted: ConvertedScenes = scenes_to_batch(scenes, self.info, self.context_maps, self.patch_spec)
-        generator = torch.Generator().manual_seed(seed) if seed is not None else None
+        seeds = [(None, len(scenes))] if seeds is None else seeds
+        if sum(n for _, n in seeds) != len(scenes):
+            raise ValueError(f"seeds cover {sum(n for _, n in seeds)} scenes, the batch holds {len(scenes)}")
+        generator: Randomness = None
+        if any(seed is not None for seed, _ in seeds):
+            per_scene: list[torch.Generator | None] = []
+            for seed, n in seeds:
+                per_scene.extend([torch.Generator().manual_seed(seed) if seed is not None else None] * n)
+            generator = per_scene
         with torch.inference_mode():
             samples = self.predictor.predict(
                 converted.batch, num_samples, horizon_steps=horizon_steps, generator=generator
@@ -79,7 +98,7 @@ class ServedModel:
         return out
 
     def warm_up(self) -> None:
-        self.predict_scenes([warmup_scene()], 2, self.info.horizon_steps, seed=0)
+        self.predict_scenes([warmup_scene()], 2, self.info.horizon_steps, [(0, 1)])
 
 
 @dataclass

@@ -35,7 +35,7 @@ from wagdat.nn.cvae import GaussianHead, kl_diag_gaussians, mmd, reparameterize
 from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
 from wagdat.nn.features import FeatureExtractor, rotate
 from wagdat.nn.gdat import GDATEncoder
-from wagdat.predictor import PredictorInfo, SampleMode
+from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals
 from wagdat.registry import register_model
 
 logger = logging.getLogger(__name__)
@@ -316,7 +316,7 @@ class SocialWaGDAT(nn.Module):
         num_samples: int,
         *,
         horizon_steps: int | None = None,
-        generator: torch.Generator | None = None,
+        generator: Randomness = None,
         mode: SampleMode = "sample",
     ) -> Tensor:
         """Predict ``num_samples`` futures per agent (see ``wagdat.predictor.Predictor.predict``).
@@ -353,7 +353,12 @@ class SocialWaGDAT(nn.Module):
             if mode == "mean":
                 z = mean[:, None].expand(m, num_samples, zdim)
             else:
-                noise = torch.randn(m, num_samples, zdim, generator=generator, device=mean.device, dtype=mean.dtype)
+                per_scene = scene_generators(generator, b)
+                if per_scene is None:
+                    noise = torch.randn(m, num_samples, zdim, generator=generator, device=mean.device, dtype=mean.dtype)
+                else:  # [M, K, Z]: the agents are scene-major, as agent_mask orders them
+                    shape = lambda c: (c, num_samples, zdim)  # noqa: E731
+                    noise = torch.cat(scene_normals(per_scene, agent, shape, mean.dtype)).to(mean.device)
                 z = reparameterize(mean[:, None], logvar[:, None], noise)
             speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
             local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, K, T, 3]

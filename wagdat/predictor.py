@@ -7,6 +7,7 @@ co-simulation all call this interface and score with ``wagdat.metrics``.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal, Protocol, runtime_checkable
 
@@ -16,6 +17,58 @@ from torch import Tensor
 from wagdat.data.batch import SceneBatch
 
 SampleMode = Literal["sample", "mean"]
+
+# Where a predictor's random draws come from: one generator for the batch (``None``: torch's global one), or one
+# per scene of the batch (``None`` entries: the global one). With one per scene, each scene's draws come from its
+# own generator in its own shape, so a scene's samples do not depend on the other scenes batched with it: the
+# service merges seeded requests into one forward pass that way.
+Randomness = torch.Generator | Sequence[torch.Generator | None] | None
+
+
+def scene_generators(generator: Randomness, batch_size: int) -> Sequence[torch.Generator | None] | None:
+    """The per-scene generators of ``generator``, or ``None`` when it is a single one (or ``None``).
+
+    Raises:
+        ValueError: a sequence whose length is not the batch size.
+    """
+    if generator is None or isinstance(generator, torch.Generator):
+        return None
+    if len(generator) != batch_size:
+        raise ValueError(f"one generator per scene expected: got {len(generator)} for {batch_size} scenes")
+    return generator
+
+
+def scene_normals(
+    generators: Sequence[torch.Generator | None],
+    agent_mask: Tensor,
+    shape_of: Callable[[int], tuple[int, ...]],
+    dtype: torch.dtype = torch.float32,
+) -> list[Tensor]:
+    """One standard-normal draw per scene: ``randn(shape_of(agents in scene b))`` from ``generators[b]``.
+
+    Args:
+        generators: [B] generators (``None``: torch's global one); consecutive scenes may share one, which then
+            draws for them in scene order.
+        agent_mask: [B, N] real agents.
+        shape_of: the draw's shape for a scene with that many real agents.
+        dtype: of the draws (on the CPU, where the generators live).
+    """
+    counts = agent_mask.bool().sum(dim=1).tolist()
+    return [torch.randn(shape_of(c), generator=g, dtype=dtype) for c, g in zip(counts, generators, strict=True)]
+
+
+def agent_normal(generator: Randomness, agent_mask: Tensor, tail: tuple[int, ...], dtype: torch.dtype) -> Tensor:
+    """Standard-normal draws ``[B, N, *tail]`` on the CPU: one ``randn`` over the batch for a single generator;
+    for per-scene generators each scene's real agents draw ``[n_b, *tail]`` from their own (padding holds 0).
+    """
+    b, n = agent_mask.shape
+    per_scene = scene_generators(generator, b)
+    if per_scene is None:
+        return torch.randn(b, n, *tail, generator=generator, dtype=dtype)  # type: ignore[arg-type]
+    out = torch.zeros(b, n, *tail, dtype=dtype)
+    mask = agent_mask.bool().cpu()
+    out[mask] = torch.cat(scene_normals(per_scene, mask, lambda c: (c, *tail), dtype))
+    return out
 
 
 @dataclass(frozen=True)
@@ -51,7 +104,7 @@ class Predictor(Protocol):
         num_samples: int,
         *,
         horizon_steps: int | None = None,
-        generator: torch.Generator | None = None,
+        generator: Randomness = None,
         mode: SampleMode = "sample",
     ) -> Tensor:
         """Predict ``num_samples`` futures per agent.
@@ -60,7 +113,9 @@ class Predictor(Protocol):
             batch: the observed scenes (``future`` is ignored).
             num_samples: K.
             horizon_steps: steps to predict (default and maximum: ``info.horizon_steps``).
-            generator: the source of randomness, for reproducible samples.
+            generator: the source of randomness, for reproducible samples: one generator, or one per scene
+                (``Randomness``: each scene's samples then do not depend on the rest of the batch, up to float
+                rounding).
             mode: ``"sample"`` draws K samples; ``"mean"`` uses the latent prior's mean (deterministic) and
                 repeats it K times.
 

@@ -17,7 +17,7 @@ from service.registry import ModelRegistry, ServedModel
 from service.settings import Settings
 from wagdat.data.batch import SceneBatch
 from wagdat.layout import HEADING, SPEED, XY
-from wagdat.predictor import PredictorInfo, SampleMode
+from wagdat.predictor import PredictorInfo, Randomness, SampleMode, agent_normal
 
 
 class FakeCVM:
@@ -43,7 +43,7 @@ class FakeCVM:
         num_samples: int,
         *,
         horizon_steps: int | None = None,
-        generator: torch.Generator | None = None,
+        generator: Randomness = None,
         mode: SampleMode = "sample",
     ) -> Tensor:
         self.calls.append(batch)
@@ -58,7 +58,7 @@ class FakeCVM:
         direction = torch.stack([last[..., HEADING].cos(), last[..., HEADING].sin()], -1)  # [B, N, 2]
         xy = last[..., None, XY] + (last[..., SPEED, None, None] * direction[..., None, :]) * step[:, None]  # [B,N,T,2]
         xy = xy[:, :, None].expand(b, n, num_samples, t_f, 2)  # [B, N, K, T_f, 2]
-        noise = torch.randn(b, n, num_samples, t_f, 2, generator=generator) * self.noise
+        noise = agent_normal(generator, batch.agent_mask, (num_samples, t_f, 2), torch.float32) * self.noise
         xy = xy + noise
         heading = last[..., HEADING, None, None].expand(b, n, num_samples, t_f)
         out = torch.cat([xy, heading[..., None]], -1)  # [B, N, K, T_f, 3]

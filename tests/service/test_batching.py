@@ -1,4 +1,5 @@
-"""Dynamic batching: waiting compatible requests share a forward pass; seeded ones run alone; the queue is bounded."""
+"""Dynamic batching: waiting compatible requests share a forward pass (seeded ones keep their samples); the queue
+is bounded."""
 
 from __future__ import annotations
 
@@ -53,19 +54,20 @@ async def test_waiting_requests_are_merged_and_split_back(tmp_path: Any) -> None
     assert merged == alone
 
 
-async def test_seeded_requests_run_alone_and_keep_their_samples(tmp_path: Any) -> None:
+async def test_seeded_requests_merge_and_keep_their_samples(tmp_path: Any) -> None:
     fake = FakeCVM(noise=1.0)
     async with client_for(Settings(model_dir=tmp_path), make_registry(fake)) as c:
         alone = (await c.post("/predict", json=req(0.0, seed=9))).json()
         first = await _hold_first(c, fake)
         tasks = [asyncio.create_task(c.post("/predict", json=req(0.0, seed=9))) for _ in range(2)]
-        tasks.append(asyncio.create_task(c.post("/predict", json=req(5.0))))
+        tasks.append(asyncio.create_task(c.post("/predict", json=req(0.0))))
         await _queued(c, 3)
         fake.gate.set()  # type: ignore[union-attr]
         out = [r.json() for r in await asyncio.gather(*tasks)]
         await first
-    assert [call.batch_size for call in fake.calls] == [1, 1, 1, 1]
+    assert [call.batch_size for call in fake.calls] == [1, 3]  # the three waiting requests: one pass
     assert out[0] == alone and out[1] == alone
+    assert out[2] != alone  # the unseeded one (same history) merged with them drew its own samples
 
 
 async def test_batching_off_runs_each_request_alone(tmp_path: Any) -> None:

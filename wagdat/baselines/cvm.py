@@ -30,7 +30,7 @@ from wagdat.baselines.common import (
 )
 from wagdat.data.batch import SceneBatch
 from wagdat.layout import HEADING, XY
-from wagdat.predictor import PredictorInfo, SampleMode
+from wagdat.predictor import PredictorInfo, Randomness, SampleMode, agent_normal
 
 # Below this speed (m/s) the direction of v is meaningless: keep the observed heading.
 _STANDSTILL = 0.05
@@ -79,7 +79,7 @@ class ConstantVelocity:
         num_samples: int,
         *,
         horizon_steps: int | None = None,
-        generator: torch.Generator | None = None,
+        generator: Randomness = None,
         mode: SampleMode = "sample",
     ) -> Tensor:
         """[B, N, K, T_f, 3] poses; the same trajectory for every sample; padding agents zeros."""
@@ -122,7 +122,7 @@ class CVMS(ConstantVelocity):
         num_samples: int,
         *,
         horizon_steps: int | None = None,
-        generator: torch.Generator | None = None,
+        generator: Randomness = None,
         mode: SampleMode = "sample",
     ) -> Tensor:
         """[B, N, K, T_f, 3] poses, K independent heading perturbations per agent."""
@@ -135,7 +135,7 @@ class CVMS(ConstantVelocity):
         if mode == "mean":
             delta = hist.new_zeros(b, n, num_samples)
         else:
-            delta = torch.randn(b, n, num_samples, generator=generator, dtype=hist.dtype, device="cpu")
+            delta = agent_normal(generator, batch.agent_mask, (num_samples,), hist.dtype)
             delta = delta.to(hist.device) * self.heading_std
         vk = (rotation(delta) @ v[:, :, None, :, None]).squeeze(-1)  # [B, N, K, 2]
         return self._extrapolate(batch, vk, psi0[:, :, None] + delta, steps)

@@ -21,7 +21,7 @@ from wagdat.baselines.common import (
 )
 from wagdat.data.batch import SceneBatch
 from wagdat.layout import HEADING, XY
-from wagdat.predictor import PredictorInfo, SampleMode
+from wagdat.predictor import PredictorInfo, Randomness, SampleMode
 
 _STANDSTILL = 0.05  # m/s: below it the slope's direction is meaningless
 
@@ -63,7 +63,7 @@ class LinearRegression:
         num_samples: int,
         *,
         horizon_steps: int | None = None,
-        generator: torch.Generator | None = None,
+        generator: Randomness = None,
         mode: SampleMode = "sample",
     ) -> Tensor:
         """[B, N, K, T_f, 3] poses; padding agents zeros."""

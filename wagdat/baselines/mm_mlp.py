@@ -40,7 +40,7 @@ from wagdat.baselines.common import (
 )
 from wagdat.data.batch import SceneBatch
 from wagdat.layout import SPEED, XY
-from wagdat.predictor import PredictorInfo, SampleMode
+from wagdat.predictor import PredictorInfo, Randomness, SampleMode
 from wagdat.registry import register_model
 
 
@@ -215,7 +215,7 @@ class MMMLP(TrainableBaseline, nn.Module):
         num_samples: int,
         *,
         horizon_steps: int | None = None,
-        generator: torch.Generator | None = None,
+        generator: Randomness = None,
         mode: SampleMode = "sample",
     ) -> Tensor:
         """[B, N, K, T_f, 3] world poses: modes by decreasing probability, cycled when K > M."""

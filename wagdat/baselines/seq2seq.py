@@ -35,7 +35,7 @@ from wagdat.baselines.common import (
 from wagdat.baselines.mm_mlp import TrainableBaseline, winner_take_all
 from wagdat.data.batch import SceneBatch
 from wagdat.layout import SPEED, XY
-from wagdat.predictor import PredictorInfo, SampleMode
+from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals
 
 
 @dataclass(frozen=True)
@@ -174,9 +174,23 @@ class NoisySeq2Seq(TrainableBaseline, nn.Module):
             out.append(pos)
         return torch.stack(out, 2), origin, heading
 
-    def draw_noise(self, b: int, n: int, k: int, generator: torch.Generator | None, like: Tensor) -> Tensor:
-        z = torch.randn(k * b, n, self.config.noise_dim, generator=generator, dtype=like.dtype, device="cpu")
-        return z.to(like.device)
+    def draw_noise(
+        self, b: int, n: int, k: int, generator: Randomness, like: Tensor, agent_mask: Tensor | None = None
+    ) -> Tensor:
+        """``z [K*B, N, noise_dim]`` (sample-major); per-scene generators (``agent_mask`` needed) draw
+        ``[K, n_b, noise_dim]`` each, for the scene's real agents (padding holds 0)."""
+        d = self.config.noise_dim
+        per_scene = scene_generators(generator, b)
+        if per_scene is None:
+            z = torch.randn(k * b, n, d, generator=generator, dtype=like.dtype, device="cpu")  # type: ignore[arg-type]
+            return z.to(like.device)
+        if agent_mask is None:
+            raise ValueError("per-scene generators need the agent mask")
+        mask = agent_mask.bool().cpu()
+        z = torch.zeros(k, b, n, d, dtype=like.dtype)
+        for i, draw in enumerate(scene_normals(per_scene, mask, lambda c: (k, c, d), like.dtype)):
+            z[:, i, mask[i]] = draw
+        return z.view(k * b, n, d).to(like.device)
 
     def variety_loss(self, batch: SceneBatch) -> tuple[Tensor, Tensor, Tensor, Tensor]:
         """Best-of-``k_train`` ADE; returns it, the local samples [K*B, N, T_f, 2], local truth, future mask."""
@@ -207,7 +221,7 @@ class NoisySeq2Seq(TrainableBaseline, nn.Module):
         num_samples: int,
         *,
         horizon_steps: int | None = None,
-        generator: torch.Generator | None = None,
+        generator: Randomness = None,
         mode: SampleMode = "sample",
     ) -> Tensor:
         """[B, N, K, T_f, 3] world poses; ``mode="mean"``: z = 0 for every sample; padding agents zeros."""
@@ -218,7 +232,7 @@ class NoisySeq2Seq(TrainableBaseline, nn.Module):
             if mode == "mean":
                 z = batch.history.new_zeros(num_samples * b, n, self.config.noise_dim)
             else:
-                z = self.draw_noise(b, n, num_samples, generator, batch.history)
+                z = self.draw_noise(b, n, num_samples, generator, batch.history, batch.agent_mask)
             local, origin, heading = self.rollout(batch, z, steps)
             local = local.view(num_samples, b, n, steps, 2).permute(1, 2, 0, 3, 4)  # [B, N, K, T, 2]
             xy = to_world(local, origin, heading)
