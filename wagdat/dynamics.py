@@ -22,6 +22,10 @@ The reference point matters: at the centre (``l_f = l_r``) the velocity leaves t
 turn; at the rear axle (``l_r = 0``) it follows the heading. Which one fits is a property of the data (SUMO's
 vehicle centres move along their heading: see ``DecoderConfig.reference_point``).
 
+The sub-step is written once over the array functions torch and numpy share (``_substep(..., xp)``): training and
+GPU inference run it on tensors; CPU inference runs it on numpy arrays, where each of its ~30 operations on a few
+hundred rows costs ~1 us instead of torch's ~5 (``BicycleDecoder``; the two agree to float rounding, tested).
+
 The steering bound shrinks with speed so that the lateral acceleration ``v^2 tan(delta) / (l_f + l_r)`` stays
 below ``a_lat_max``: a fixed bound alone lets a fast, short vehicle (a motorcycle at 35 m/s) turn at several
 rad/s, which no driver does, and makes the untrained decoder spin such agents off the road.
@@ -39,7 +43,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import ModuleType
+from typing import Any
 
+import numpy as np
 import torch
 from torch import Tensor
 
@@ -59,6 +66,8 @@ class BicycleState:
         psi: heading, radians (wrapped to (-pi, pi]).
         v: speed, m/s (>= 0).
         delta: steering angle, radians.
+
+    The fields are tensors, or numpy arrays on the CPU inference path (``rollout_bicycle_states`` takes either).
     """
 
     x: Tensor
@@ -69,8 +78,9 @@ class BicycleState:
 
 
 def wrap_angle(angle: Tensor) -> Tensor:
-    """Wrap radians to (-pi, pi]."""
-    return angle - 2 * math.pi * torch.ceil((angle - math.pi) / (2 * math.pi))
+    """Wrap radians to (-pi, pi] (a tensor, or a numpy array)."""
+    ceil: Any = np.ceil if isinstance(angle, np.ndarray) else torch.ceil
+    return angle - 2 * math.pi * ceil((angle - math.pi) / (2 * math.pi))
 
 
 def slip_angle(delta: Tensor, l_f: Tensor, l_r: Tensor) -> Tensor:
@@ -93,39 +103,42 @@ class _Axles:
     def __init__(self, l_f: Tensor, l_r: Tensor, max_lat_accel: float | None, scale_steer_rate: bool = False) -> None:
         wheelbase = l_f + l_r
         self.slip_ratio = l_r / wheelbase
-        self.inv_wheelbase = torch.reciprocal(wheelbase)
+        self.inv_wheelbase = 1.0 / wheelbase
         self.lat_limit = None if max_lat_accel is None else max_lat_accel * wheelbase
         self.scale_steer_rate = scale_steer_rate and self.lat_limit is not None
 
 
 def _substep(
-    state: BicycleState, a: Tensor, delta_dot: Tensor, h: float, axles: _Axles, max_steer: float
+    state: BicycleState, a: Tensor, delta_dot: Tensor, h: float, axles: _Axles, max_steer: float, xp: Any = torch
 ) -> BicycleState:
-    """``bicycle_step`` without wrapping psi (the rollout wraps once per step)."""
+    """``bicycle_step`` without wrapping psi (the rollout wraps once per step).
+
+    ``xp`` is ``torch`` or ``numpy``: only the functions both name alike (``clip``, ``maximum``, ``arctan``...).
+    """
     # v' = a; the speed is clipped at zero: vehicles here never reverse, and a negative v would drive the model
     # backwards along its heading instead of stopping.
-    v_new = torch.clamp(torch.add(state.v, a, alpha=h), min=0.0)
+    v_new = xp.clip(state.v + h * a, 0.0, None)
     v_mid = 0.5 * (state.v + v_new)
     # delta' = delta_dot, clipped to min(max_steer, atan(a_lat_max (l_f + l_r) / v^2)) at the faster end.
     if axles.lat_limit is None:
-        delta_new = torch.clamp(torch.add(state.delta, delta_dot, alpha=h), -max_steer, max_steer)
+        delta_new = xp.clip(state.delta + h * delta_dot, -max_steer, max_steer)
     else:
-        v_fast = torch.maximum(state.v, v_new)
-        bound = torch.atan(axles.lat_limit / v_fast.square().clamp(min=1e-6)).clamp(max=max_steer)
+        v_fast = xp.maximum(state.v, v_new)
+        bound = xp.clip(xp.arctan(axles.lat_limit / xp.clip(v_fast * v_fast, 1e-6, None)), None, max_steer)
         if axles.scale_steer_rate:
             delta_dot = delta_dot * bound * (1.0 / max_steer)
-        delta_new = torch.clamp(torch.add(state.delta, delta_dot, alpha=h), -bound, bound)
+        delta_new = xp.clip(state.delta + h * delta_dot, -bound, bound)
     # beta = atan(l_r / (l_f + l_r) tan(delta)), at the mid-step steering angle.
-    tan_delta = torch.tan(0.5 * (state.delta + delta_new))
-    beta = torch.atan(axles.slip_ratio * tan_delta)
+    tan_delta = xp.tan(0.5 * (state.delta + delta_new))
+    beta = xp.arctan(axles.slip_ratio * tan_delta)
     # psi' = v cos(beta) tan(delta) / (l_f + l_r)
-    dpsi = v_mid * torch.cos(beta) * tan_delta * axles.inv_wheelbase * h
+    dpsi = v_mid * xp.cos(beta) * tan_delta * axles.inv_wheelbase * h
     # x' = v cos(psi + beta), y' = v sin(psi + beta): the chord of the arc turned by dpsi, along the mid-step
     # direction psi + dpsi / 2 + beta.
-    chord = v_mid * torch.sinc(dpsi * (0.5 / math.pi)) * h
-    direction = torch.add(state.psi, dpsi, alpha=0.5) + beta
-    x_new = torch.addcmul(state.x, chord, torch.cos(direction))
-    y_new = torch.addcmul(state.y, chord, torch.sin(direction))
+    chord = v_mid * xp.sinc(dpsi * (0.5 / math.pi)) * h
+    direction = state.psi + 0.5 * dpsi + beta
+    x_new = state.x + chord * xp.cos(direction)
+    y_new = state.y + chord * xp.sin(direction)
     return BicycleState(x=x_new, y=y_new, psi=state.psi + dpsi, v=v_new, delta=delta_new)
 
 
@@ -202,18 +215,23 @@ def rollout_bicycle_states(
     max_lat_accel: float | None = None,
     scale_steer_rate: bool = False,
 ) -> tuple[Tensor, list[BicycleState]]:
-    """Like ``rollout_bicycle`` but returns every step's state: ``(poses [..., T, 3], [state_1..state_T])``."""
+    """Like ``rollout_bicycle`` but returns every step's state: ``(poses [..., T, 3], [state_1..state_T])``.
+
+    Tensors in, tensors out; numpy arrays in (every input, one float dtype), numpy arrays out.
+    """
+    xp: ModuleType = np if isinstance(controls, np.ndarray) else torch
     h = dt / substeps
     axles = _Axles(l_f, l_r, max_lat_accel, scale_steer_rate)
-    accel, steer_rate = controls[..., ACCEL].unbind(-1), controls[..., STEER_RATE].unbind(-1)  # T x [...]
+    accel, steer_rate = controls[..., ACCEL], controls[..., STEER_RATE]  # [..., T]
     state = initial
     states: list[BicycleState] = []
-    for a, delta_dot in zip(accel, steer_rate, strict=True):
+    for t in range(controls.shape[-2]):
+        a, delta_dot = accel[..., t], steer_rate[..., t]
         for _ in range(substeps):
-            state = _substep(state, a, delta_dot, h, axles, max_steer)
+            state = _substep(state, a, delta_dot, h, axles, max_steer, xp)
         state = BicycleState(x=state.x, y=state.y, psi=wrap_angle(state.psi), v=state.v, delta=state.delta)
         states.append(state)
-    poses = torch.stack([torch.stack([s.x, s.y, s.psi], dim=-1) for s in states], dim=-2)
+    poses = xp.stack([xp.stack([s.x, s.y, s.psi], -1) for s in states], -2)
     return poses, states
 
 

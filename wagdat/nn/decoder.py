@@ -6,6 +6,7 @@ transforms the poses back to world coordinates.
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import Tensor, nn
 
@@ -55,24 +56,30 @@ class _GRUCore(nn.Module):
         """``nn.GRU`` on the sequence ``[x, 0, 0, ...]`` from ``h = 0``, written out with the same weights.
 
         After the first step the input gates are just ``b_ih``, so the input projection runs once instead of T
-        times; at the first step ``h = 0``, so the hidden projection is just ``b_hh`` there. About twice as fast
-        as ``nn.GRU`` on CPU (measured, forward + backward), the same results to float rounding.
+        times, and the reset and update gates' share of ``b_ih`` joins the hidden projection's bias; at the first
+        step ``h = 0``, so the hidden projection is just ``b_hh`` there. About twice as fast as ``nn.GRU`` on CPU
+        (measured, forward + backward), the same results to float rounding.
         """
         g = self.gru
         hid = self.hidden
-        gi_first = torch.addmm(g.bias_ih_l0, x, g.weight_ih_l0.t())  # [M, 3H]
+        b_ih, b_hh = g.bias_ih_l0, g.bias_hh_l0
+        # Gate order r, z, n; the reset and update gates in one op each (sigmoid over [M, 2H]).
+        # t = 0, h = 0: h' = (1 - z) * n.
+        gi = torch.addmm(b_ih, x, g.weight_ih_l0.t())  # [M, 3H]
+        rz = torch.sigmoid(gi[:, : 2 * hid] + b_hh[: 2 * hid])
+        r, z = rz[:, :hid], rz[:, hid:]
+        n = torch.tanh(torch.addcmul(gi[:, 2 * hid :], r, b_hh[2 * hid :]))
+        outs = [n - z * n]
+        # t > 0: the input part of every gate is b_ih alone.
+        bias_h = torch.cat([b_ih[: 2 * hid] + b_hh[: 2 * hid], b_hh[2 * hid :]])
+        b_in = b_ih[2 * hid :]
         w_hh = g.weight_hh_l0.t()
-        outs: list[Tensor] = []
-        for t in range(steps):
-            gi = gi_first if t == 0 else g.bias_ih_l0
-            # [M, 3H]; at t = 0 (h = 0) the bias alone, broadcast.
-            gh = g.bias_hh_l0.expand(x.shape[0], -1) if t == 0 else torch.addmm(g.bias_hh_l0, outs[-1], w_hh)
-            # The reset and update gates in one op each: sigmoid over [M, 2H] (gate order r, z, n).
-            rz = torch.sigmoid(gi[..., : 2 * hid] + gh[:, : 2 * hid])
+        for _ in range(1, steps):
+            gh = torch.addmm(bias_h, outs[-1], w_hh)  # [M, 3H]
+            rz = torch.sigmoid(gh[:, : 2 * hid])
             r, z = rz[:, :hid], rz[:, hid:]
-            n = torch.tanh(torch.addcmul(gi[..., 2 * hid :], r, gh[:, 2 * hid :]))
-            # (1 - z) * n + z * h; at t = 0 (h = 0) just (1 - z) * n.
-            outs.append(n - z * n if t == 0 else torch.lerp(n, outs[-1], z))
+            n = torch.tanh(torch.addcmul(b_in, r, gh[:, 2 * hid :]))
+            outs.append(torch.lerp(n, outs[-1], z))  # (1 - z) * n + z * h
         return torch.stack(outs, dim=1)  # [M, T, H]
 
 
@@ -99,6 +106,8 @@ class BicycleDecoder(nn.Module):
     ) -> None:
         super().__init__()
         self.core = _GRUCore(in_dim, hidden, 2, input_every_step)
+        # CPU inference rolls the bicycle out on numpy arrays (see forward); False keeps torch (benchmarks).
+        self.numpy_inference = True
         self.scale_steer_rate = scale_steer_rate
         self.max_accel, self.max_decel, self.max_steer_rate = max_accel, max_decel, max_steer_rate
         self.max_steer, self.substeps, self.max_lat_accel = max_steer, substeps, max_lat_accel
@@ -114,11 +123,18 @@ class BicycleDecoder(nn.Module):
     ) -> tuple[Tensor, Tensor, Tensor]:
         raw = self.core(x, steps)  # [M, T, 2]
         controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
-        poses, states = rollout_bicycle_states(
-            initial, controls, dt, l_f, l_r, self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate
+        args = (dt, self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate)
+        if torch.is_grad_enabled() or controls.device.type != "cpu" or not self.numpy_inference:
+            poses, states = rollout_bicycle_states(initial, controls, args[0], l_f, l_r, *args[1:])
+            return poses, controls, torch.stack([s.v for s in states], dim=-1)  # speeds [M, T]
+        # CPU inference: the same equations on numpy arrays, ~3x faster for a few hundred rows (the rollout's
+        # ~600 small operations cost ~5 us each in torch, ~1 us in numpy), the same to float rounding.
+        init_np = BicycleState(**{k: getattr(initial, k).numpy() for k in ("x", "y", "psi", "v", "delta")})
+        poses_np, states_np = rollout_bicycle_states(
+            init_np, controls.numpy(), args[0], l_f.numpy(), l_r.numpy(), *args[1:]
         )
-        speeds = torch.stack([s.v for s in states], dim=-1)  # [M, T]
-        return poses, controls, speeds
+        speeds = torch.from_numpy(np.stack([s.v for s in states_np], -1))
+        return torch.from_numpy(poses_np), controls, speeds
 
 
 class DisplacementDecoder(nn.Module):

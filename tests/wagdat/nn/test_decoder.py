@@ -56,3 +56,26 @@ def test_zero_input_gru_matches_nn_gru() -> None:
     seq = torch.cat([x[:, None], torch.zeros(4, 3, 5)], dim=1)
     ref, _ = core.gru(seq)
     torch.testing.assert_close(core._zero_input_gru(x, 4), ref, atol=1e-6, rtol=1e-5)
+
+
+def test_bicycle_decoder_numpy_inference_path_matches_torch() -> None:
+    """Under inference on the CPU the rollout runs on numpy arrays; it must give the training path's poses."""
+    torch.manual_seed(7)
+    dec = BicycleDecoder(in_dim=6, hidden=16, max_lat_accel=4.0, scale_steer_rate=True)
+    with torch.no_grad():
+        dec.core.head.weight.normal_(std=0.5)  # varied, partly saturated controls
+    m = 64
+    zeros = torch.zeros(m)
+    speed = torch.cat([torch.zeros(4), torch.rand(m - 4) * 30])  # standing vehicles: the speed clip at zero
+    init = BicycleState(x=zeros, y=zeros, psi=zeros, v=speed, delta=(torch.rand(m) - 0.5) * 0.6)
+    l_f, l_r = torch.rand(m) + 1.0, torch.rand(m) + 1.0
+    x = torch.randn(m, 6)
+    poses, controls, speeds = dec(x, init, l_f, l_r, steps=10, dt=0.5)  # grad on: the torch rollout
+    assert poses.requires_grad
+    with torch.inference_mode():
+        poses_np, controls_np, speeds_np = dec(x, init, l_f, l_r, steps=10, dt=0.5)
+    assert poses_np.dtype == poses.dtype and speeds_np.shape == speeds.shape
+    torch.testing.assert_close(controls_np, controls.detach())
+    torch.testing.assert_close(poses_np, poses.detach(), atol=1e-4, rtol=1e-5)
+    torch.testing.assert_close(speeds_np, speeds.detach(), atol=1e-5, rtol=1e-5)
+    assert float(poses.detach()[..., :2].abs().max()) > 20.0  # the vehicles went somewhere

@@ -1,0 +1,82 @@
+"""The shipped vehicle model's forward pass on real test scenes: the CPU inference path against plain torch.
+
+Usage::
+
+    python benchmarks/inference_speed.py [--checkpoint models/wagdat.pt] [--dataset data/sumo] [--scenes 40]
+
+For each of ``--scenes`` test scenes (one scene per forward pass, K = 20, as the co-simulation sends them), times
+``predict`` with the bicycle rollout on numpy arrays (the default under inference on the CPU) and on torch
+tensors, alternately in one process (the machine may be shared: compare the two columns of one run only), and
+prints the mean time per scene of each, their ratio and the largest position difference between the two.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import torch
+
+from wagdat.checkpoint import load_predictor
+from wagdat.model import SocialWaGDAT
+from wagdat.nn.decoder import BicycleDecoder
+from wagdat.train import TrainConfig, make_collator, make_torch_dataset, open_dataset
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--checkpoint", type=Path, default=Path("models/wagdat.pt"))
+    p.add_argument("--dataset", type=Path, default=Path("data/sumo"), help="built by `wagdat data build`")
+    p.add_argument("--config", type=Path, default=Path("wagdat/configs/vehicles.toml"), help="for the patches")
+    p.add_argument("--scenes", type=int, default=40)
+    p.add_argument("-k", "--num-samples", type=int, default=20)
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--repeats", type=int, default=3, help="timed passes per scene and path")
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+
+    model = load_predictor(args.checkpoint)
+    if not isinstance(model, SocialWaGDAT) or not isinstance(model.decoder, BicycleDecoder):
+        raise SystemExit(f"{args.checkpoint}: not a Social-WaGDAT model with the bicycle decoder")
+    cfg = TrainConfig.from_toml(args.config)
+    data = open_dataset(args.dataset)
+    test = make_torch_dataset(data.split("test"))
+    collate = make_collator(data.maps, cfg.data, True)
+    step = max(1, len(test) // args.scenes)
+    batches = [collate([test[i]]) for i in range(0, len(test), step)][: args.scenes]
+
+    def run(batch, numpy_path: bool) -> tuple[torch.Tensor, float]:
+        model.decoder.numpy_inference = numpy_path
+        best = float("inf")
+        out = torch.empty(0)
+        for _ in range(args.repeats):
+            t0 = time.perf_counter()
+            out = model.predict(batch, args.num_samples, generator=torch.Generator().manual_seed(0))
+            best = min(best, time.perf_counter() - t0)
+        return out, best
+
+    totals = {True: 0.0, False: 0.0}
+    worst = 0.0
+    agents = 0
+    for batch in batches:
+        run(batch, True)  # warm-up for this shape
+        got = {}
+        for numpy_path in (False, True):
+            got[numpy_path], seconds = run(batch, numpy_path)
+            totals[numpy_path] += seconds
+        mask = batch.agent_mask.bool()
+        agents += int(mask.sum())
+        worst = max(worst, float((got[True][mask][..., :2] - got[False][mask][..., :2]).abs().max()))
+    n = len(batches)
+    torch_ms, numpy_ms = totals[False] / n * 1e3, totals[True] / n * 1e3
+    setting = f"K = {args.num_samples}, {args.threads} thread(s)"
+    print(f"{args.checkpoint}: {n} test scenes, {agents / n:.1f} agents each, {setting}")
+    print(f"  forward pass, rollout on torch tensors: {torch_ms:6.1f} ms per scene (best of {args.repeats})")
+    print(f"  forward pass, rollout on numpy arrays:  {numpy_ms:6.1f} ms per scene")
+    print(f"  ratio {torch_ms / numpy_ms:.2f}x; largest position difference {worst:.2e} m")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
