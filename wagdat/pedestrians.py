@@ -41,7 +41,7 @@ logger = logging.getLogger(__name__)
 
 # run name -> its training config (in wagdat/configs); "wagdat-k20" is the shipped model (variant T with the
 # variety term over 20 samples), "wagdat" the same with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C
-# and T+C w/o attention ablations (10 minutes per fold; the shipped one 20, the baselines 2).
+# and T+C w/o attention ablations (10 minutes per fold; the shipped one 40, the baselines 2).
 FOLD_CONFIGS = {
     "wagdat": "pedestrians.toml",
     "wagdat-tc": "pedestrians_TC.toml",
