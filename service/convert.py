@@ -19,6 +19,7 @@ as much as the forward pass of the model: measured with py-spy on the 32-vehicle
 
 from __future__ import annotations
 
+import base64
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -180,6 +181,27 @@ def samples_to_scenes(
         agents = [{"agent_id": agent.agent_id, "samples": rounded[offset + i]} for i, agent in enumerate(scene.agents)]
         offset += count
         out.append({"scene_id": scene.scene_id, "context_used": used, "agents": agents})
+    return out
+
+
+def encode_base64(scenes: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``samples_to_scenes``'s scenes with each scene's samples packed into ``samples_base64``.
+
+    The string holds the little-endian float32 array ``[agents, K, T_f, 3]`` of the scene, agents in order; the
+    agents keep only their ``agent_id``.
+    """
+    out = []
+    for scene in scenes:
+        agents = scene["agents"]  # at least one (the schema's minimum)
+        packed = np.stack([a["samples"] for a in agents]).astype("<f4")
+        out.append(
+            {
+                "scene_id": scene["scene_id"],
+                "context_used": scene["context_used"],
+                "agents": [{"agent_id": a["agent_id"]} for a in agents],
+                "samples_base64": base64.b64encode(packed.tobytes()).decode("ascii"),
+            }
+        )
     return out
 
 

@@ -117,13 +117,24 @@ class PredictRequest(BaseModel):
     seed: int | None = Field(
         None, ge=0, le=2**63 - 1, description="the same request with the same seed gives the same samples"
     )
+    samples_encoding: Literal["list", "base64"] = Field(
+        "list",
+        description=(
+            "'list': each agent's samples as nested JSON lists; 'base64': each scene's samples in one "
+            "'samples_base64' string instead (~4x smaller, ~10x faster to decode for a client that reads arrays)"
+        ),
+    )
     scenes: list[SceneInput] = Field(min_length=1, max_length=CONTRACT_MAX_SCENES)
 
 
 class AgentPrediction(BaseModel):
     agent_id: str
-    samples: list[list[list[float]]] = Field(
-        description="[K][horizon_steps][3]: x, y (metres), heading (radians) in the request's frame"
+    samples: list[list[list[float]]] | None = Field(
+        None,
+        description=(
+            "[K][horizon_steps][3]: x, y (metres), heading (radians) in the request's frame; absent with "
+            "samples_encoding 'base64'"
+        ),
     )
 
 
@@ -131,6 +142,13 @@ class ScenePrediction(BaseModel):
     scene_id: str
     context_used: bool = Field(description="whether the scene's network map fed the model")
     agents: list[AgentPrediction]
+    samples_base64: str | None = Field(
+        None,
+        description=(
+            "with samples_encoding 'base64' only: the scene's samples as little-endian float32 "
+            "[agents][K][horizon_steps][3] (agents in the order of 'agents'), base64-encoded"
+        ),
+    )
 
 
 PREDICT_RESPONSE_EXAMPLE: JsonDict = {

@@ -23,6 +23,8 @@ are counted; periods the service missed are counted and their time spans reporte
 
 from __future__ import annotations
 
+import base64
+import binascii
 import collections
 import concurrent.futures
 import contextlib
@@ -144,10 +146,11 @@ class CosimConfig:
         backoff_s: first back-off, seconds; doubles with each retry.
         api_token: bearer token when the service requires one.
         pipeline: requests on the wire at once, sent by worker threads while SUMO simulates on (0: send each one
-            and wait for it in the loop). On 2 cores with the service beside it, the roundabout every 0.5 s ran at
-            14.4x real time synchronous, 16.1x with 1 and 18.6x with 2 (``benchmarks/cosim_speed.py``): the client's
-            JSON and scoring overlap the service's forward passes (with 2, a second request already waits in the
-            service's queue; more were not measured).
+            and wait for it in the loop); up to ``max(2, pipeline)`` periods per model are in flight. The client's
+            JSON and scoring overlap the service's forward passes, and with 3 or more two requests wait in the
+            service's queue and share one forward pass (seeded requests merge). On 2 cores with the service beside
+            it, the roundabout every 0.5 s ran at 21.4x / 23.3x real time with 2, 25.8x / 25.5x with 3 and 24.0x /
+            24.4x with 4 (``benchmarks/cosim_speed.py``, two rounds side by side).
         progress: show a tqdm progress bar.
     """
 
@@ -169,7 +172,7 @@ class CosimConfig:
     retries: int = 2
     backoff_s: float = 0.2
     api_token: str | None = None
-    pipeline: int = 2
+    pipeline: int = 3
     progress: bool = True
 
     def __post_init__(self) -> None:
@@ -345,6 +348,28 @@ def server_time_s(header: str | None) -> float | None:
                 with contextlib.suppress(ValueError):
                     return float(value) / 1000.0
     return None
+
+
+def scene_samples(scene: dict[str, Any], agent_ids: list[str], num_samples: int, horizon_steps: int) -> np.ndarray:
+    """One answered scene's samples as float32 ``[agents, K, T, 3]``, in the order of ``agent_ids``.
+
+    Reads ``samples_base64`` (little-endian float32, agents in request order) or, from a service that answered with
+    nested lists, each agent's ``samples``.
+
+    Raises:
+        ValueError, KeyError, binascii.Error: the scene does not hold those agents' samples.
+    """
+    answered = [a["agent_id"] for a in scene["agents"]]
+    if scene.get("samples_base64") is None:
+        lists = {a["agent_id"]: a["samples"] for a in scene["agents"]}
+        return np.asarray([lists[a] for a in agent_ids], dtype=np.float32)
+    if answered != agent_ids:
+        raise ValueError(f"scene {scene.get('scene_id')!r}: agents answered out of request order")
+    raw = base64.b64decode(scene["samples_base64"], validate=True)
+    shape = (len(agent_ids), num_samples, horizon_steps, 3)
+    if len(raw) != 4 * math.prod(shape):
+        raise ValueError(f"scene {scene.get('scene_id')!r}: {len(raw) // 4} numbers for samples of shape {shape}")
+    return np.frombuffer(raw, dtype="<f4").reshape(shape)
 
 
 def _error_message(resp: httpx.Response) -> str:
@@ -949,7 +974,7 @@ class CoSimulation:
         self._teleported_ids: set[str] = set()
         self.current_ids: list[str] = []
         self.inflight: collections.deque[_Inflight] = collections.deque()
-        self.max_inflight = 2 * len(specs)
+        self.max_inflight = max(2, config.pipeline) * len(specs)
         self._pool: concurrent.futures.ThreadPoolExecutor | None = None
         self.current_slots = np.zeros(0, dtype=np.int64)
 
@@ -1146,7 +1171,8 @@ class CoSimulation:
                 pad = np.arange(spec.history_steps)[None, :] < (spec.history_steps - run[sel])[:, None]
                 history[pad] = np.nan
             self._time("build_s", time.perf_counter() - t0)
-            # With pipelining, at most two periods are in flight (bounded memory); without, none ever waits here.
+            # With pipelining, at most max(2, pipeline) periods per model are in flight (bounded memory); without,
+            # none ever waits here.
             while len(self.inflight) >= self.max_inflight:
                 self._collect_one()
             retries = 0 if self._failing else None
@@ -1251,6 +1277,8 @@ class CoSimulation:
                 "num_samples": k,
                 "horizon_steps": horizon,
                 "seed": self.seed * 1_000_003 + step,
+                # One float32 string per scene: ~4x less to send and ~10x faster to decode than nested lists.
+                "samples_encoding": "base64",
                 "scenes": [sc for _, sc in part],
             }
             fetched.requests += 1
@@ -1263,11 +1291,11 @@ class CoSimulation:
             t0 = time.perf_counter()
             try:
                 got = {sc["scene_id"]: sc for sc in body["scenes"]}
+                shape = (int(body["num_samples"]), int(body["horizon_steps"]))
                 for idx, scene in part:
-                    answer = {a["agent_id"]: a["samples"] for a in got[scene["scene_id"]]["agents"]}
-                    arr = np.asarray([answer[a["agent_id"]] for a in scene["agents"]], dtype=np.float32)
+                    arr = scene_samples(got[scene["scene_id"]], [a["agent_id"] for a in scene["agents"]], *shape)
                     out[idx] = arr[:, :k, :horizon, :2]  # [n_j, K, T, 2]
-            except (KeyError, TypeError, ValueError, IndexError) as exc:
+            except (KeyError, TypeError, ValueError, IndexError, binascii.Error) as exc:
                 fetched.error = ValueError(f"malformed /predict response: {exc}")
                 return fetched
             finally:

@@ -40,7 +40,7 @@ def cosim(
     timeout: float = typer.Option(30.0, "--timeout", help="read timeout of a request, seconds"),
     api_token: str | None = typer.Option(None, "--api-token", envvar="WAGDAT_API_TOKEN", help="bearer token"),
     pipeline: int = typer.Option(
-        2, "--pipeline", help="requests on the wire at once while SUMO simulates on (0: send and wait)"
+        3, "--pipeline", help="requests on the wire at once while SUMO simulates on (0: send and wait)"
     ),
     out: Path = typer.Option(Path("runs/cosim"), "--out", help="output folder"),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="show a progress bar"),

@@ -37,7 +37,8 @@ FALLBACK_MODELS = ("cvm", "lr")
 DEMO_PERIOD_S = 1.0
 # torch threads of the service started here (unless WAGDAT_TORCH_THREADS is set): SUMO and the co-simulation
 # client keep the other core busy, and a second thread only makes the two contend (measured on the 2-core
-# machine with benchmarks/cosim_speed.py, roundabout, pipeline 2: 16.1x / 16.3x real time with 1, 12.5x with 2).
+# machine with benchmarks/cosim_speed.py, roundabout, pipeline 2, session 5: 16.1x / 16.3x real time with 1,
+# 12.5x with 2).
 SERVICE_TORCH_THREADS = 1
 
 

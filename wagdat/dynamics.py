@@ -23,8 +23,8 @@ turn; at the rear axle (``l_r = 0``) it follows the heading. Which one fits is a
 vehicle centres move along their heading: see ``DecoderConfig.reference_point``).
 
 The sub-step is written once over the array functions torch and numpy share (``_substep(..., xp)``): training and
-GPU inference run it on tensors; CPU inference runs it on numpy arrays, where each of its ~30 operations on a few
-hundred rows costs ~1 us instead of torch's ~5 (``BicycleDecoder``; the two agree to float rounding, tested).
+GPU inference run it on tensors; CPU inference runs it on numpy arrays, whose per-operation overhead is lower on a
+few hundred rows (``BicycleDecoder``: 1.6-2x faster; the two agree to float rounding, tested).
 
 The steering bound shrinks with speed so that the lateral acceleration ``v^2 tan(delta) / (l_f + l_r)`` stays
 below ``a_lat_max``: a fixed bound alone lets a fast, short vehicle (a motorcycle at 35 m/s) turn at several

@@ -7,6 +7,7 @@ from fastapi import APIRouter
 from fastapi.responses import Response
 
 from service.batching import BatcherClosed, QueueFull
+from service.convert import encode_base64
 from service.deps import StateDep
 from service.errors import ApiError
 from service.registry import NonFinitePrediction
@@ -93,6 +94,8 @@ async def predict(body: PredictRequest, state: StateDep) -> Response:
             "the model produced non-finite values for these histories (coordinates or speeds out of its range)",
             "non_finite_prediction",
         ) from None
+    if body.samples_encoding == "base64":
+        scenes = encode_base64(scenes)
     payload = {
         "model": model.name,
         "model_version": info.version,

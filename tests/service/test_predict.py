@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import base64
 import json
 import math
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given
 from hypothesis import settings as hsettings
@@ -37,6 +39,26 @@ async def test_shapes_order_and_fields(settings: Settings, fake: FakeCVM) -> Non
     assert all(s["context_used"] is False for s in out["scenes"])
     samples = out["scenes"][0]["agents"][0]["samples"]
     assert len(samples) == 3 and all(len(t) == 4 and all(len(p) == 3 for p in t) for t in samples)
+
+
+async def test_base64_samples_are_the_list_samples(settings: Settings, fake: FakeCVM) -> None:
+    req = body(
+        [[agent("z", STRAIGHT), agent("a", [[0, 0, 1.0], [0, 1, 1.0]], "pedestrian")], [agent("m", STRAIGHT)]],
+        num_samples=3,
+        horizon_steps=4,
+        seed=5,
+    )
+    async with client_for(settings, make_registry(fake)) as c:
+        lists = (await c.post("/predict", json=req)).json()
+        packed = (await c.post("/predict", json={**req, "samples_encoding": "base64"})).json()
+    assert [s["scene_id"] for s in packed["scenes"]] == ["s0", "s1"]
+    for plain, scene in zip(lists["scenes"], packed["scenes"], strict=True):
+        assert [a["agent_id"] for a in scene["agents"]] == [a["agent_id"] for a in plain["agents"]]
+        assert all("samples" not in a for a in scene["agents"]) and "samples_base64" not in plain
+        raw = base64.b64decode(scene["samples_base64"], validate=True)
+        got = np.frombuffer(raw, dtype="<f4").reshape(len(plain["agents"]), 3, 4, 3)
+        expected = np.asarray([a["samples"] for a in plain["agents"]], dtype=np.float32)
+        np.testing.assert_array_equal(got, expected)  # the same rounded values, as float32
 
 
 async def test_defaults_and_noiseless_values(settings: Settings) -> None:
@@ -115,6 +137,7 @@ BAD: list[tuple[str, Any, list[Any]]] = [
     ("not json", b"{scenes: [", ["body", 1]),
     ("json array", [1, 2], ["body"]),
     ("negative seed", body([[agent("a", STRAIGHT)]], seed=-1), ["body", "seed"]),
+    ("unknown encoding", body([[agent("a", STRAIGHT)]], samples_encoding="npy"), ["body", "samples_encoding"]),
 ]
 
 

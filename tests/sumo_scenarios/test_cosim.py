@@ -6,6 +6,8 @@ The end-to-end tests start ``wagdat serve`` as a subprocess on a free loopback p
 
 from __future__ import annotations
 
+import base64
+import binascii
 import json
 import math
 import shutil
@@ -33,6 +35,7 @@ from sumo_scenarios.cosim import (
     parse_models,
     parse_seeds,
     run_cosim,
+    scene_samples,
     score_predictions,
     server_time_s,
     steps_of,
@@ -441,3 +444,24 @@ def test_user_network_from_net_and_route_files(service: str, tmp_path: Path, mon
     # an unknown network is not sent to the service as if it had a context map for it
     assert sent and all("network" not in scene for p in sent for scene in p["scenes"])
     assert "minADE_3" in r.output
+
+
+def test_scene_samples_reads_base64_and_lists() -> None:
+    arr = np.arange(2 * 3 * 4 * 3, dtype=np.float32).reshape(2, 3, 4, 3) / 7
+    packed = {
+        "scene_id": "t=1.0",
+        "agents": [{"agent_id": "a"}, {"agent_id": "b"}],
+        "samples_base64": base64.b64encode(arr.astype("<f4").tobytes()).decode(),
+    }
+    np.testing.assert_array_equal(scene_samples(packed, ["a", "b"], 3, 4), arr)
+    lists = {
+        "scene_id": "t=1.0",
+        "agents": [{"agent_id": "b", "samples": arr[1].tolist()}, {"agent_id": "a", "samples": arr[0].tolist()}],
+    }
+    np.testing.assert_array_equal(scene_samples(lists, ["a", "b"], 3, 4), arr)  # by id, from an older service
+    with pytest.raises(ValueError, match="out of request order"):
+        scene_samples(packed, ["b", "a"], 3, 4)
+    with pytest.raises(ValueError, match="numbers for samples of shape"):
+        scene_samples(packed, ["a", "b"], 3, 5)
+    with pytest.raises(binascii.Error):
+        scene_samples({**packed, "samples_base64": "not base64!"}, ["a", "b"], 3, 4)

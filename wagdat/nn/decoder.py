@@ -127,8 +127,9 @@ class BicycleDecoder(nn.Module):
         if torch.is_grad_enabled() or controls.device.type != "cpu" or not self.numpy_inference:
             poses, states = rollout_bicycle_states(initial, controls, args[0], l_f, l_r, *args[1:])
             return poses, controls, torch.stack([s.v for s in states], dim=-1)  # speeds [M, T]
-        # CPU inference: the same equations on numpy arrays, ~3x faster for a few hundred rows (the rollout's
-        # ~600 small operations cost ~5 us each in torch, ~1 us in numpy), the same to float rounding.
+        # CPU inference: the same equations on numpy arrays, 1.6-2x faster over 500 rows (10 steps x 2 sub-steps:
+        # 3.1-3.9 ms against 1.8-2.0 ms measured; torch's per-operation overhead dominates at that size), the same
+        # to float rounding.
         init_np = BicycleState(**{k: getattr(initial, k).numpy() for k in ("x", "y", "psi", "v", "delta")})
         poses_np, states_np = rollout_bicycle_states(
             init_np, controls.numpy(), args[0], l_f.numpy(), l_r.numpy(), *args[1:]
