@@ -21,13 +21,18 @@ pytestmark = pytest.mark.anyio
 STRAIGHT = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]  # 2 m/s along +x at dt 0.5
 
 
-async def test_shapes_order_and_fields(settings: Settings, fake: FakeCVM) -> None:
-    req = body(
+def two_scenes() -> dict[str, Any]:
+    """Two scenes (a vehicle and a pedestrian, then a vehicle), K = 3, 4 steps, seeded."""
+    return body(
         [[agent("z", STRAIGHT), agent("a", [[0, 0, 1.0], [0, 1, 1.0]], "pedestrian")], [agent("m", STRAIGHT)]],
         num_samples=3,
         horizon_steps=4,
         seed=5,
     )
+
+
+async def test_shapes_order_and_fields(settings: Settings, fake: FakeCVM) -> None:
+    req = two_scenes()
     async with client_for(settings, make_registry(fake)) as c:
         r = await c.post("/predict", json=req)
     assert r.status_code == 200, r.text
@@ -42,12 +47,7 @@ async def test_shapes_order_and_fields(settings: Settings, fake: FakeCVM) -> Non
 
 
 async def test_base64_samples_are_the_list_samples(settings: Settings, fake: FakeCVM) -> None:
-    req = body(
-        [[agent("z", STRAIGHT), agent("a", [[0, 0, 1.0], [0, 1, 1.0]], "pedestrian")], [agent("m", STRAIGHT)]],
-        num_samples=3,
-        horizon_steps=4,
-        seed=5,
-    )
+    req = two_scenes()
     async with client_for(settings, make_registry(fake)) as c:
         lists = (await c.post("/predict", json=req)).json()
         packed = (await c.post("/predict", json={**req, "samples_encoding": "base64"})).json()
