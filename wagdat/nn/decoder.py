@@ -123,17 +123,15 @@ class BicycleDecoder(nn.Module):
     ) -> tuple[Tensor, Tensor, Tensor]:
         raw = self.core(x, steps)  # [M, T, 2]
         controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
-        args = (dt, self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate)
+        limits = (self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate)
         if torch.is_grad_enabled() or controls.device.type != "cpu" or not self.numpy_inference:
-            poses, states = rollout_bicycle_states(initial, controls, args[0], l_f, l_r, *args[1:])
+            poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, *limits)
             return poses, controls, torch.stack([s.v for s in states], dim=-1)  # speeds [M, T]
         # CPU inference: the same equations on numpy arrays, 1.6-2x faster over 500 rows (10 steps x 2 sub-steps:
         # 3.1-3.9 ms against 1.8-2.0 ms measured; torch's per-operation overhead dominates at that size), the same
         # to float rounding.
         init_np = BicycleState(**{k: getattr(initial, k).numpy() for k in ("x", "y", "psi", "v", "delta")})
-        poses_np, states_np = rollout_bicycle_states(
-            init_np, controls.numpy(), args[0], l_f.numpy(), l_r.numpy(), *args[1:]
-        )
+        poses_np, states_np = rollout_bicycle_states(init_np, controls.numpy(), dt, l_f.numpy(), l_r.numpy(), *limits)
         speeds = torch.from_numpy(np.stack([s.v for s in states_np], -1))
         return torch.from_numpy(poses_np), controls, speeds
 
