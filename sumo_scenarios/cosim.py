@@ -24,7 +24,6 @@ are counted; periods the service missed are counted and their time spans reporte
 from __future__ import annotations
 
 import base64
-import binascii
 import collections
 import concurrent.futures
 import contextlib
@@ -357,13 +356,12 @@ def scene_samples(scene: dict[str, Any], agent_ids: list[str], num_samples: int,
     nested lists, each agent's ``samples``.
 
     Raises:
-        ValueError, KeyError, binascii.Error: the scene does not hold those agents' samples.
+        ValueError (``binascii.Error`` included), KeyError: the scene does not hold those agents' samples.
     """
-    answered = [a["agent_id"] for a in scene["agents"]]
     if scene.get("samples_base64") is None:
         lists = {a["agent_id"]: a["samples"] for a in scene["agents"]}
         return np.asarray([lists[a] for a in agent_ids], dtype=np.float32)
-    if answered != agent_ids:
+    if [a["agent_id"] for a in scene["agents"]] != agent_ids:
         raise ValueError(f"scene {scene.get('scene_id')!r}: agents answered out of request order")
     raw = base64.b64decode(scene["samples_base64"], validate=True)
     shape = (len(agent_ids), num_samples, horizon_steps, 3)
@@ -1295,7 +1293,7 @@ class CoSimulation:
                 for idx, scene in part:
                     arr = scene_samples(got[scene["scene_id"]], [a["agent_id"] for a in scene["agents"]], *shape)
                     out[idx] = arr[:, :k, :horizon, :2]  # [n_j, K, T, 2]
-            except (KeyError, TypeError, ValueError, IndexError, binascii.Error) as exc:
+            except (KeyError, TypeError, ValueError, IndexError) as exc:  # binascii.Error is a ValueError
                 fetched.error = ValueError(f"malformed /predict response: {exc}")
                 return fetched
             finally:

@@ -357,8 +357,8 @@ class SocialWaGDAT(nn.Module):
                 if per_scene is None:
                     noise = torch.randn(m, num_samples, zdim, generator=generator, device=mean.device, dtype=mean.dtype)
                 else:  # [M, K, Z]: the agents are scene-major, as agent_mask orders them
-                    shape = lambda c: (c, num_samples, zdim)  # noqa: E731
-                    noise = torch.cat(scene_normals(per_scene, agent, shape, mean.dtype)).to(mean.device)
+                    draws = scene_normals(per_scene, agent, lambda c: (c, num_samples, zdim), mean.dtype)
+                    noise = torch.cat(draws).to(mean.device)
                 z = reparameterize(mean[:, None], logvar[:, None], noise)
             speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
             local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, K, T, 3]
