@@ -104,6 +104,11 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         seed: int | None = typer.Option(None, "--seed", help="Overrides [train] seed."),
         threads: int | None = typer.Option(None, "--threads", help="torch threads (overrides the config threads)."),
         device: str = typer.Option("auto", "--device", help="auto (GPU when present), cpu or cuda."),
+        init_from: Path | None = typer.Option(
+            None,
+            "--init-from",
+            help="Start a new run from this checkpoint's matching parameters (same model; changed heads stay fresh).",
+        ),
     ) -> None:
         """Train a registered model. Runs distributed when started by torchrun (WORLD_SIZE > 1)."""
         from wagdat.train import TrainConfig, train
@@ -119,6 +124,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             threads=threads,
             device=device,
             config_source=str(config) if config is not None else None,
+            init_from=init_from,
         )
         best = {k: v for k, v in result.best.items() if isinstance(v, int | float)}
         typer.echo(f"{result.stopped_because} after epoch {result.epochs_done}; best {best}; outputs in {out}")

@@ -144,7 +144,11 @@ class LatentConfig:
         latent_dim: size of z (paper: 32).
         encoder_hidden: hidden width of the 3-layer posterior MLP (paper: 128).
         encoder_layers: layers of the posterior (and conditional prior) MLP.
-        prior: ``"standard"`` (N(0, I)) or ``"history"`` (a Gaussian conditioned on the history encoding).
+        prior: ``"standard"`` (N(0, I)), ``"history"`` (a Gaussian conditioned on the history encoding) or
+            ``"modes"`` (our addition: a mixture of ``prior_modes`` Gaussians conditioned on the history, with
+            mode weights; samples visit the modes by decreasing weight, one sample per mode while K <= modes,
+            and the variety term trains the modes winner-take-all, as MM-MLP's heads are trained).
+        prior_modes: the mixture's component count (``prior = "modes"`` only).
         mmd_kernel: ``"rbf"`` or ``"imq"`` (inverse multiquadric, as in Wasserstein auto-encoders).
         mmd_bandwidth: kernel scale ``sigma^2`` per latent dimension (the kernel uses ``2 * dim * sigma^2``).
     """
@@ -152,16 +156,17 @@ class LatentConfig:
     latent_dim: int = 32
     encoder_hidden: int = 128
     encoder_layers: int = 3
-    prior: Literal["standard", "history"] = "history"
+    prior: Literal["standard", "history", "modes"] = "history"
+    prior_modes: int = 20
     mmd_kernel: Literal["rbf", "imq"] = "imq"
     mmd_bandwidth: float = 1.0
 
     def __post_init__(self) -> None:
-        for name in ("latent_dim", "encoder_hidden", "encoder_layers"):
+        for name in ("latent_dim", "encoder_hidden", "encoder_layers", "prior_modes"):
             v = getattr(self, name)
             if not isinstance(v, int) or v < 1:
                 raise ValueError(f"latent.{name} must be a positive integer, got {v!r}")
-        _choice("latent.prior", self.prior, ("standard", "history"))
+        _choice("latent.prior", self.prior, ("standard", "history", "modes"))
         _choice("latent.mmd_kernel", self.mmd_kernel, ("rbf", "imq"))
         _positive("latent.mmd_bandwidth", self.mmd_bandwidth)
 
@@ -246,7 +251,13 @@ class LossConfig:
         beta: weight of MMD(q(z|y), p(z|y)) between the batch's posterior and prior samples.
         variety_weight: weight of the best-of-K (Social-GAN "variety") L2 over prior samples (our addition;
             0 disables it and skips its decoding cost).
-        variety_samples: K_train, the prior samples drawn for the variety term.
+        variety_samples: K_train, the prior samples drawn for the variety term (with ``latent.prior = "modes"``
+            they visit the modes in turn: K_train = the mode count trains each mode once per step).
+        variety_distance: what the variety term averages over the future steps: ``"squared"`` (the squared
+            position error, m^2) or ``"euclidean"`` (the distance, m: the ADE that best-of-K reports and MM-MLP's
+            winner-take-all loss).
+        mode_weight: weight of the cross-entropy between the prior's mode weights and the variety term's
+            winning mode (``latent.prior = "modes"`` only; MM-MLP's ``classification_weight``).
     """
 
     gamma: float = 1.0
@@ -254,9 +265,12 @@ class LossConfig:
     beta: float = 1.0
     variety_weight: float = 1.0
     variety_samples: int = 4
+    variety_distance: Literal["squared", "euclidean"] = "squared"
+    mode_weight: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("gamma", "alpha", "beta", "variety_weight"):
+        _choice("loss.variety_distance", self.variety_distance, ("squared", "euclidean"))
+        for name in ("gamma", "alpha", "beta", "variety_weight", "mode_weight"):
             _non_negative(f"loss.{name}", getattr(self, name))
         if not isinstance(self.variety_samples, int) or self.variety_samples < 1:
             raise ValueError(f"loss.variety_samples must be a positive integer, got {self.variety_samples!r}")

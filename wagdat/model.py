@@ -5,7 +5,7 @@ The data flow of one batch (B scenes, N padded agents, T_h history and T_f futur
     history [B, N, T_h, 4] --FeatureExtractor--> nodes [B, N, T_h, 64], |e_ij|^2 [B*T_h, N, N]
         --GDATEncoder (K rounds per step, temporal attention)--> v_h [B, N, D]
     future (training only) --same FeatureExtractor, its own GDATEncoder--> v_f [B, N, D]
-    q(z | x, y) = N(f_enc([v_h || v_f])),  p(z | y) = N(0, I) or N(f_prior(v_h))
+    q(z | x, y) = N(f_enc([v_h || v_f])),  p(z | y) = N(0, I), N(f_prior(v_h)) or a mixture sum_c pi_c N_c(v_h)
     z --GRU([v_h || z]) -> saturation -> bicycle cell (or displacements)--> poses in each agent's t0 frame
         --rotate by the t0 heading, shift by the t0 position--> [B, N, K, T_f, 3] world poses
 
@@ -25,13 +25,14 @@ import math
 from typing import Any
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 
 from wagdat.config import ModelConfig
 from wagdat.data.batch import SceneBatch
 from wagdat.dynamics import BicycleState, initial_steering, wrap_angle
 from wagdat.layout import HEADING, POSE_DIM, SPEED, XY
-from wagdat.nn.cvae import GaussianHead, kl_diag_gaussians, mmd, reparameterize
+from wagdat.nn.cvae import GaussianHead, MixtureHead, kl_diag_gaussians, mmd, reparameterize
 from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
 from wagdat.nn.features import FeatureExtractor, rotate
 from wagdat.nn.gdat import GDATEncoder
@@ -133,11 +134,13 @@ class SocialWaGDAT(nn.Module):
         self.future_encoder = encoder()
         d_h, d_f = self.history_encoder.out_dim, self.future_encoder.out_dim
         self.posterior = GaussianHead(d_h + d_f, lat.latent_dim, lat.encoder_hidden, lat.encoder_layers, slope)
-        self.prior = (
-            GaussianHead(d_h, lat.latent_dim, lat.encoder_hidden, lat.encoder_layers, slope)
-            if lat.prior == "history"
-            else None
-        )
+        self.prior: nn.Module | None = None
+        if lat.prior == "history":
+            self.prior = GaussianHead(d_h, lat.latent_dim, lat.encoder_hidden, lat.encoder_layers, slope)
+        elif lat.prior == "modes":
+            self.prior = MixtureHead(
+                d_h, lat.latent_dim, lat.prior_modes, lat.encoder_hidden, lat.encoder_layers, slope
+            )
         if config.decoder_kind == "bicycle":
             self.decoder: nn.Module = BicycleDecoder(
                 d_h + lat.latent_dim,
@@ -302,12 +305,16 @@ class SocialWaGDAT(nn.Module):
             delta0 = torch.zeros_like(speed0)
         return speed0, delta0, (l_f, l_r)
 
-    def _prior(self, v_h: Tensor) -> tuple[Tensor, Tensor]:
-        """Prior mean and log-variance ``[M, Z]``."""
+    def _prior(self, v_h: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """The prior's components: means and log-variances ``[M, C, Z]``, mode logits ``[M, C]`` (C = 1 but for
+        ``latent.prior = "modes"``)."""
+        if isinstance(self.prior, MixtureHead):
+            return self.prior(v_h)
         if self.prior is None:
-            zeros = v_h.new_zeros(v_h.shape[0], self.config.latent.latent_dim)
-            return zeros, zeros
-        return self.prior(v_h)
+            zeros = v_h.new_zeros(v_h.shape[0], 1, self.config.latent.latent_dim)
+            return zeros, zeros, zeros[..., 0]
+        mean, logvar = self.prior(v_h)
+        return mean[:, None], logvar[:, None], mean.new_zeros(mean.shape[0], 1)
 
     # ------------------------------------------------------------------ Predictor
     def predict(
@@ -348,10 +355,17 @@ class SocialWaGDAT(nn.Module):
                 inputs["patches"],
                 ctx_valid,
             )[agent]  # [M, D]
-            mean, logvar = self._prior(v_h)
-            m, zdim = mean.shape
+            means, logvars, logits = self._prior(v_h)
+            m, c, zdim = means.shape
+            # Sample k draws from the k-th most likely mode (cycling when K > C); "mean" takes the likeliest
+            # mode's mean for every sample. With one component this is plain sampling from the Gaussian prior.
+            order = torch.argsort(logits, dim=-1, descending=True, stable=True)  # [M, C]
+            rank = torch.arange(num_samples, device=means.device) % c
+            comp = order[:, rank if mode == "sample" else torch.zeros_like(rank)]  # [M, K]
+            index = comp[..., None].expand(m, num_samples, zdim)
+            mean, logvar = means.gather(1, index), logvars.gather(1, index)  # [M, K, Z]
             if mode == "mean":
-                z = mean[:, None].expand(m, num_samples, zdim)
+                z = mean
             else:
                 per_scene = scene_generators(generator, b)
                 if per_scene is None:
@@ -359,7 +373,7 @@ class SocialWaGDAT(nn.Module):
                 else:  # [M, K, Z]: the agents are scene-major, as agent_mask orders them
                     draws = scene_normals(per_scene, agent, lambda c: (c, num_samples, zdim), mean.dtype)
                     noise = torch.cat(draws).to(mean.device)
-                z = reparameterize(mean[:, None], logvar[:, None], noise)
+                z = reparameterize(mean, logvar, noise)
             speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
             local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, K, T, 3]
             origin, yaw = inputs["origin"][agent], inputs["yaw"][agent]  # [M, 2], [M]
@@ -372,10 +386,12 @@ class SocialWaGDAT(nn.Module):
     def training_loss(self, batch: SceneBatch) -> dict[str, Tensor]:
         """Loss terms on a batch with ground truth.
 
-        ``loss = gamma * l2 + alpha * kl + beta * mmd + variety_weight * variety`` where ``l2`` is the mean
-        squared position error (m^2) of the posterior sample over valid future steps, ``kl`` the mean
-        KL(q || p) per agent (nats), ``mmd`` between the batch's posterior and prior samples, ``variety`` the
-        best-of-K_train mean squared error of prior samples (0 when disabled). ``ade`` (metres, posterior
+        ``loss = gamma * l2 + alpha * kl + beta * mmd + variety_weight * variety + mode_weight * mode_ce`` where
+        ``l2`` is the mean squared position error (m^2) of the posterior sample over valid future steps, ``kl``
+        the mean KL(q || p) per agent (nats; for the mixture prior its upper bound ``min_c KL(q || p_c) - log
+        pi_c``), ``mmd`` between the batch's posterior and prior samples, ``variety`` the best-of-K_train error
+        of prior samples (``loss.variety_distance``; 0 when disabled), ``mode_ce`` the cross-entropy of the mode
+        weights against the winning sample's mode (mixture prior only, else 0). ``ade`` (metres, posterior
         sample) is for logging.
 
         Raises:
@@ -390,7 +406,7 @@ class SocialWaGDAT(nn.Module):
         has_future = fmask.any(-1)  # [B, N]
         zero = batch.history.new_zeros(())
         if not bool(has_future.any()):
-            return {"loss": zero, "l2": zero, "kl": zero, "mmd": zero, "variety": zero, "ade": zero}
+            return {"loss": zero, "l2": zero, "kl": zero, "mmd": zero, "variety": zero, "mode_ce": zero, "ade": zero}
         future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
         steps = future.shape[2]
         ctx_valid = self._context_valid(batch, inputs["patches"])
@@ -405,17 +421,28 @@ class SocialWaGDAT(nn.Module):
         v_h, v_f = v_h_all[sel], v_f_all[sel]  # [M, D]
         with torch.profiler.record_function("cvae"):
             mean_q, logvar_q = self.posterior(torch.cat([v_h, v_f], dim=-1))  # [M, Z]
-            mean_p, logvar_p = self._prior(v_h)
+            means_p, logvars_p, logits_p = self._prior(v_h)  # [M, C, Z], [M, C, Z], [M, C]
+            m, c, zdim = means_p.shape
             z_q = reparameterize(mean_q, logvar_q, torch.randn_like(mean_q))  # [M, Z]
+            if c == 1:
+                mean_p, logvar_p = means_p[:, 0], logvars_p[:, 0]
+                kl = kl_diag_gaussians(mean_q, logvar_q, mean_p, logvar_p).mean()
+            else:
+                # KL(q || sum_c pi_c p_c) <= min_c KL(q || p_c) - log pi_c: the mode nearest the posterior.
+                log_pi = F.log_softmax(logits_p, dim=-1)
+                kl_c = kl_diag_gaussians(mean_q[:, None], logvar_q[:, None], means_p, logvars_p) - log_pi
+                kl = kl_c.min(dim=-1).values.mean()
+                drawn = torch.multinomial(log_pi.detach().exp(), 1)[..., None].expand(m, 1, zdim)  # [M, 1, Z]
+                mean_p, logvar_p = means_p.gather(1, drawn)[:, 0], logvars_p.gather(1, drawn)[:, 0]
             z_p = reparameterize(mean_p, logvar_p, torch.randn_like(mean_p))
-            kl = kl_diag_gaussians(mean_q, logvar_q, mean_p, logvar_p).mean()
             mmd_term = mmd(z_q, z_p, cfg.latent.mmd_kernel, cfg.latent.mmd_bandwidth)
         use_variety = cfg.loss.variety_weight > 0
         z = z_q[:, None]  # [M, 1, Z]
         if use_variety:
             k = cfg.loss.variety_samples
-            noise = torch.randn(mean_p.shape[0], k, mean_p.shape[1], dtype=mean_p.dtype, device=mean_p.device)
-            z = torch.cat([z, reparameterize(mean_p[:, None], logvar_p[:, None], noise)], dim=1)  # [M, 1+K, Z]
+            comp = torch.arange(k, device=means_p.device) % c  # the modes in turn
+            noise = torch.randn(m, k, zdim, dtype=means_p.dtype, device=means_p.device)
+            z = torch.cat([z, reparameterize(means_p[:, comp], logvars_p[:, comp], noise)], dim=1)  # [M, 1+K, Z]
 
         ph = batch.history.new_zeros(())  # placeholder so every key exists
         speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
@@ -426,14 +453,27 @@ class SocialWaGDAT(nn.Module):
         valid_steps = m_f.sum()
         l2 = (sq[:, 0] * m_f).sum() / valid_steps
         ade = (torch.sqrt(sq[:, 0] + 1e-12) * m_f).sum() / valid_steps
+        mode_ce = ph
         if use_variety:
-            per_sample = (sq[:, 1:] * m_f[:, None]).sum(-1) / m_f.sum(-1, keepdim=True)  # [M, K]
-            variety = per_sample.min(dim=1).values.mean()
+            err = sq[:, 1:] if cfg.loss.variety_distance == "squared" else torch.sqrt(sq[:, 1:] + 1e-12)
+            per_sample = (err * m_f[:, None]).sum(-1) / m_f.sum(-1, keepdim=True)  # [M, K]
+            best, winner = per_sample.min(dim=1)
+            variety = best.mean()
+            if c > 1:
+                mode_ce = F.cross_entropy(logits_p, comp[winner])
         else:
             variety = ph
         w = cfg.loss
-        loss = w.gamma * l2 + w.alpha * kl + w.beta * mmd_term + w.variety_weight * variety
-        return {"loss": loss, "l2": l2, "kl": kl, "mmd": mmd_term, "variety": variety, "ade": ade.detach()}
+        loss = w.gamma * l2 + w.alpha * kl + w.beta * mmd_term + w.variety_weight * variety + w.mode_weight * mode_ce
+        return {
+            "loss": loss,
+            "l2": l2,
+            "kl": kl,
+            "mmd": mmd_term,
+            "variety": variety,
+            "mode_ce": mode_ce,
+            "ade": ade.detach(),
+        }
 
     def extra_repr(self) -> str:
         cfg = self.config

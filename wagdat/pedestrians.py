@@ -47,6 +47,7 @@ FOLD_CONFIGS = {
     "wagdat-tc": "pedestrians_TC.toml",
     "wagdat-tc-noatt": "pedestrians_TC_noatt.toml",
     "wagdat-k20": "pedestrians_K20.toml",
+    "wagdat-modes": "pedestrians_modes.toml",
     "mm-mlp": "pedestrians_mm_mlp.toml",
     "p-lstm": "pedestrians_p_lstm.toml",
     "s-lstm": "pedestrians_s_lstm.toml",
@@ -58,6 +59,7 @@ DISPLAY_NAMES = {
     "wagdat-tc": "Social-WaGDAT T+C",
     "wagdat-tc-noatt": "Social-WaGDAT T+C w/o attention",
     "wagdat-k20": "Social-WaGDAT T, variety K = 20 (shipped)",
+    "wagdat-modes": "Social-WaGDAT T, 20-mode prior",
 }
 DONE_FILE = "done.json"
 K = 20

@@ -637,6 +637,20 @@ class _RunningMeans:
         return {k: v / max(self.count, 1) for k, v in self.sums.items()}
 
 
+def _warm_start(model: nn.Module, payload: dict[str, Any], source: str, name: str, log: bool) -> None:
+    """Copy the parameters of ``payload`` whose names and shapes match ``model``'s; log the ones left fresh."""
+    if payload["predictor"] != name:
+        raise UserError(f"{source}: holds a {payload['predictor']!r} model, config asks for {name!r}")
+    own = model.state_dict()
+    shared = {k: v for k, v in payload["state_dict"].items() if k in own and own[k].shape == v.shape}
+    if not shared:
+        raise UserError(f"{source}: shares no parameter (name and shape) with the configured model")
+    model.load_state_dict(shared, strict=False)
+    if log:
+        fresh = sorted(k for k in own if k not in shared)
+        logger.info("initialised from %s: %d tensors copied, %d fresh %s", source, len(shared), len(fresh), fresh)
+
+
 def train(
     dataset_dir: str | os.PathLike,
     config: TrainConfig | None,
@@ -648,6 +662,7 @@ def train(
     threads: int | None = None,
     device: str = "auto",
     config_source: str | None = None,
+    init_from: str | os.PathLike | None = None,
 ) -> TrainResult:
     """Train the model of ``config`` on ``dataset_dir`` and write checkpoints and history into ``out_dir``.
 
@@ -659,14 +674,21 @@ def train(
         epochs, seed, threads: override the config's ``[train]`` values.
         device: ``auto`` (GPU if present), ``cpu`` or ``cuda``.
         config_source: the config file's path, recorded in the checkpoints' meta.
+        init_from: a checkpoint of the same model to start from (a new run, not ``resume``): every parameter
+            whose name and shape match is copied, the others (a head the new config changed) keep their fresh
+            initialisation; the optimizer, epochs and history start anew.
 
     Returns:
         The trained model (this rank's replica), the history, the best validation figures.
 
     Raises:
-        UserError: a missing or empty dataset, a bad config, an unknown model, nothing to resume from.
+        UserError: a missing or empty dataset, a bad config, an unknown model, nothing to resume from, an
+            ``init_from`` checkpoint of another model or sharing no parameter.
     """
     out_dir = Path(out_dir)
+    if resume and init_from is not None:
+        raise UserError("--init-from starts a new run; --resume continues one: give one of them")
+    init_payload = read_checkpoint(init_from)[0] if init_from is not None else None
     dist = dist_from_env()
     resume_state: dict[str, Any] | None = None
     last_payload: dict[str, Any] | None = None
@@ -722,6 +744,8 @@ def train(
                 f"{config.model.name!r}"
             )
         model.load_state_dict(last_payload["state_dict"])
+    if init_payload is not None:
+        _warm_start(model, init_payload, str(init_from), config.model.name, dist.is_main)
     model.to(dev)
     model.train()
 

@@ -169,11 +169,51 @@ def test_training_loss_gradients_reach_every_parameter(variant: str) -> None:
     model = _model(variant).train()
     batch = replace(_batch(), context_valid=torch.tensor([True, False, True]))
     out = model.training_loss(batch)
-    assert set(out) == {"loss", "l2", "kl", "mmd", "variety", "ade"}
+    assert set(out) == {"loss", "l2", "kl", "mmd", "variety", "mode_ce", "ade"}
     assert all(torch.isfinite(v) for v in out.values())
     out["loss"].backward()
     missing = [n for n, p in model.named_parameters() if p.grad is None or not bool(p.grad.abs().sum() > 0)]
     assert missing == []
+
+
+MODES = {"latent": {"prior": "modes", "prior_modes": 3}, "loss": {"variety_samples": 3}}
+
+
+@pytest.mark.parametrize("variant", ["T+C+K", "T"])
+def test_mixture_prior_trains_every_parameter(variant: str) -> None:
+    model = _model(variant, **MODES).train()
+    out = model.training_loss(_batch())
+    assert all(torch.isfinite(v) for v in out.values()) and float(out["mode_ce"]) > 0
+    out["loss"].backward()
+    missing = [n for n, p in model.named_parameters() if p.grad is None or not bool(p.grad.abs().sum() > 0)]
+    assert missing == [] and model.prior.net[-1].weight.grad.abs().sum() > 0
+
+
+def test_mixture_prior_samples_visit_the_modes_by_weight() -> None:
+    model = _model("T", **MODES)
+    head = model.prior.net[-1]
+    with torch.no_grad():  # mode weights and means apart, variances at the clamp's floor (std exp(-5))
+        head.weight.mul_(10.0)
+        head.bias[3:].view(3, 2, -1)[:, 1] = -100.0
+    batch = _batch()
+    means = model.predict(batch, 2, mode="mean")
+    six = _seeded(model, batch, k=6)
+    agent = batch.agent_mask
+    gap = lambda i, ref: float((six[:, :, i] - ref)[agent].abs().amax())  # noqa: E731
+    assert gap(0, means[:, :, 0]) < 0.2 and gap(3, means[:, :, 0]) < 0.2  # the likeliest mode, again after 3
+    assert gap(1, means[:, :, 0]) > 2.0 and gap(2, means[:, :, 0]) > 2.0 and gap(2, six[:, :, 1]) > 2.0
+    torch.testing.assert_close(means[:, :, 1], means[:, :, 0])
+
+
+def test_euclidean_variety_is_at_most_the_root_of_the_squared_one() -> None:
+    # Same draws: the best mean distance <= the best-MSE sample's mean distance <= the root of its MSE.
+    losses = {}
+    for distance in ("squared", "euclidean"):
+        model = _model("T", loss={"variety_distance": distance}).train()
+        torch.manual_seed(5)
+        losses[distance] = float(model.training_loss(_batch())["variety"])
+    assert 0 < losses["euclidean"] <= math.sqrt(losses["squared"]) + 1e-6
+    assert losses["euclidean"] != pytest.approx(losses["squared"])
 
 
 def test_padding_never_reaches_the_loss() -> None:

@@ -310,6 +310,37 @@ def test_resume_with_a_new_config_takes_its_learning_rate(dataset: Path, tmp_pat
     assert [e["epoch"] for e in json.loads((out / "history.json").read_text())["epochs"]] == [1, 2]
 
 
+def test_init_from_copies_the_matching_parameters(dataset: Path, tmp_path: Path) -> None:
+    from wagdat.model import SocialWaGDAT
+    from wagdat.train import _warm_start
+
+    extra = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
+    torch.manual_seed(0)
+    source = SocialWaGDAT.from_config({}, extra)
+    target = SocialWaGDAT.from_config({"latent": {"prior": "modes", "prior_modes": 3}}, extra)
+    fresh_prior = {k: v.clone() for k, v in target.prior.state_dict().items()}
+    _warm_start(target, {"predictor": "wagdat", "state_dict": source.state_dict()}, "src", "wagdat", True)
+    src = source.state_dict()
+    for key, value in target.state_dict().items():
+        if key.startswith("prior.net.") and key.endswith(("4.weight", "4.bias")):  # the head that changed shape
+            assert value.shape != src[key].shape and torch.equal(value, fresh_prior[key.removeprefix("prior.")])
+        else:
+            assert torch.equal(value, src[key]), key
+    with pytest.raises(UserError, match="holds a 'wagdat' model"):
+        _warm_start(target, {"predictor": "wagdat", "state_dict": {}}, "src", "fake-linear", False)
+    with pytest.raises(UserError, match="shares no parameter"):
+        _warm_start(target, {"predictor": "wagdat", "state_dict": {"x": torch.zeros(1)}}, "src", "wagdat", False)
+
+    # End to end through the CLI: a finished run seeds a new one; --resume with it is refused.
+    cfg = write_config(tmp_path / "a.toml")
+    one = ["--dataset", str(dataset), "--config", str(cfg), "--epochs", "1"]
+    assert run_cli(["train", *one, "--out", str(tmp_path / "a")]) == 0
+    args = ["train", *one, "--init-from", str(tmp_path / "a" / "best.pt")]
+    assert run_cli([*args, "--out", str(tmp_path / "b")]) == 0
+    assert json.loads((tmp_path / "b" / "history.json").read_text())["epochs"][0]["epoch"] == 1
+    assert run_cli([*args, "--out", str(tmp_path / "a"), "--resume"]) != 0
+
+
 def test_early_stopping_and_time_budget(dataset: Path, tmp_path: Path) -> None:
     frozen = TrainConfig.from_toml(write_config(tmp_path / "c.toml", model_extra="learn = false", train="patience = 1"))
     result = train(dataset, frozen.replace_train(epochs=5), tmp_path / "a", device="cpu")

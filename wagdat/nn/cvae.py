@@ -27,6 +27,25 @@ class GaussianHead(nn.Module):
         return mean, logvar.clamp(_LOGVAR_MIN, _LOGVAR_MAX)
 
 
+class MixtureHead(nn.Module):
+    """An MLP giving a mixture of diagonal Gaussians: ``x [M, in_dim] -> (means [M, C, z], logvars [M, C, z],
+    logits [M, C])``, the history-conditioned prior of ``latent.prior = "modes"``."""
+
+    def __init__(
+        self, in_dim: int, latent_dim: int = 32, modes: int = 20, hidden: int = 128, layers: int = 3, negative_slope=0.2
+    ):
+        super().__init__()
+        self.in_dim, self.latent_dim, self.modes = in_dim, latent_dim, modes
+        self.net = mlp(in_dim, hidden, modes * (2 * latent_dim + 1), layers, negative_slope)
+
+    def forward(self, x: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        out = self.net(x)
+        c, z = self.modes, self.latent_dim
+        logits = out[..., :c]
+        mean, logvar = out[..., c:].unflatten(-1, (c, 2 * z)).chunk(2, dim=-1)
+        return mean, logvar.clamp(_LOGVAR_MIN, _LOGVAR_MAX), logits
+
+
 def kl_diag_gaussians(mean_q: Tensor, logvar_q: Tensor, mean_p: Tensor, logvar_p: Tensor) -> Tensor:
     """KL(q || p) of diagonal Gaussians, summed over the last axis.
 
