@@ -258,6 +258,10 @@ class LossConfig:
             winner-take-all loss).
         mode_weight: weight of the cross-entropy between the prior's mode weights and the variety term's
             winning mode (``latent.prior = "modes"`` only; MM-MLP's ``classification_weight``).
+        mode_assignment: which mode c the mixture's KL bound ``KL(q || p_c) - log pi_c`` takes: ``"posterior"``
+            (the one that minimises it) or ``"winner"`` (the variety term's best sample's mode, so the posterior,
+            that mode and the mode weights all follow the sample that explains the future best; without the
+            variety term the minimum is used).
     """
 
     gamma: float = 1.0
@@ -267,9 +271,11 @@ class LossConfig:
     variety_samples: int = 4
     variety_distance: Literal["squared", "euclidean"] = "squared"
     mode_weight: float = 0.1
+    mode_assignment: Literal["posterior", "winner"] = "posterior"
 
     def __post_init__(self) -> None:
         _choice("loss.variety_distance", self.variety_distance, ("squared", "euclidean"))
+        _choice("loss.mode_assignment", self.mode_assignment, ("posterior", "winner"))
         for name in ("gamma", "alpha", "beta", "variety_weight", "mode_weight"):
             _non_negative(f"loss.{name}", getattr(self, name))
         if not isinstance(self.variety_samples, int) or self.variety_samples < 1:

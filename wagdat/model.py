@@ -388,11 +388,11 @@ class SocialWaGDAT(nn.Module):
 
         ``loss = gamma * l2 + alpha * kl + beta * mmd + variety_weight * variety + mode_weight * mode_ce`` where
         ``l2`` is the mean squared position error (m^2) of the posterior sample over valid future steps, ``kl``
-        the mean KL(q || p) per agent (nats; for the mixture prior its upper bound ``min_c KL(q || p_c) - log
-        pi_c``), ``mmd`` between the batch's posterior and prior samples, ``variety`` the best-of-K_train error
-        of prior samples (``loss.variety_distance``; 0 when disabled), ``mode_ce`` the cross-entropy of the mode
-        weights against the winning sample's mode (mixture prior only, else 0). ``ade`` (metres, posterior
-        sample) is for logging.
+        the mean KL(q || p) per agent (nats; for the mixture prior its upper bound ``KL(q || p_c) - log pi_c``
+        with c the mode nearest the posterior or the variety term's winner, ``loss.mode_assignment``), ``mmd``
+        between the batch's posterior and prior samples, ``variety`` the best-of-K_train error of prior samples
+        (``loss.variety_distance``; 0 when disabled), ``mode_ce`` the cross-entropy of the mode weights against
+        the winning sample's mode (mixture prior only, else 0). ``ade`` (metres, posterior sample) is for logging.
 
         Raises:
             ValueError: the batch has no ground truth.
@@ -430,8 +430,8 @@ class SocialWaGDAT(nn.Module):
             else:
                 # KL(q || sum_c pi_c p_c) <= min_c KL(q || p_c) - log pi_c: the mode nearest the posterior.
                 log_pi = F.log_softmax(logits_p, dim=-1)
-                kl_c = kl_diag_gaussians(mean_q[:, None], logvar_q[:, None], means_p, logvars_p) - log_pi
-                kl = kl_c.min(dim=-1).values.mean()
+                kl_c = kl_diag_gaussians(mean_q[:, None], logvar_q[:, None], means_p, logvars_p) - log_pi  # [M, C]
+                kl = kl_c.min(dim=-1).values.mean()  # loss.mode_assignment = "posterior"; "winner" below
                 drawn = torch.multinomial(log_pi.detach().exp(), 1)[..., None].expand(m, 1, zdim)  # [M, 1, Z]
                 mean_p, logvar_p = means_p.gather(1, drawn)[:, 0], logvars_p.gather(1, drawn)[:, 0]
             z_p = reparameterize(mean_p, logvar_p, torch.randn_like(mean_p))
@@ -461,6 +461,8 @@ class SocialWaGDAT(nn.Module):
             variety = best.mean()
             if c > 1:
                 mode_ce = F.cross_entropy(logits_p, comp[winner])
+                if cfg.loss.mode_assignment == "winner":  # the bound holds for any c: take the winning mode's
+                    kl = kl_c.gather(1, comp[winner][:, None]).mean()
         else:
             variety = ph
         w = cfg.loss

@@ -39,9 +39,10 @@ from wagdat.io import atomic_write_json, atomic_write_text
 
 logger = logging.getLogger(__name__)
 
-# run name -> its training config (in wagdat/configs); "wagdat-k20" is the shipped model (variant T with the
-# variety term over 20 samples), "wagdat" the same with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C
-# and T+C w/o attention ablations (10 minutes per fold; the shipped one 40, the baselines 2).
+# run name -> its training config (in wagdat/configs); "wagdat-modes" is the shipped model (variant T with the
+# 20-mode mixture prior), "wagdat-k20" variant T with the variety term over 20 samples of the Gaussian prior,
+# "wagdat" the same with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C and T+C w/o attention
+# ablations (10 minutes per fold; wagdat-k20 40, the shipped wagdat-modes 20, the baselines 2).
 FOLD_CONFIGS = {
     "wagdat": "pedestrians.toml",
     "wagdat-tc": "pedestrians_TC.toml",
@@ -58,8 +59,8 @@ DISPLAY_NAMES = {
     "wagdat": "Social-WaGDAT T (variety K = 4)",
     "wagdat-tc": "Social-WaGDAT T+C",
     "wagdat-tc-noatt": "Social-WaGDAT T+C w/o attention",
-    "wagdat-k20": "Social-WaGDAT T, variety K = 20 (shipped)",
-    "wagdat-modes": "Social-WaGDAT T, 20-mode prior",
+    "wagdat-k20": "Social-WaGDAT T, variety K = 20",
+    "wagdat-modes": "Social-WaGDAT T, 20-mode prior (shipped)",
 }
 DONE_FILE = "done.json"
 K = 20
@@ -227,7 +228,11 @@ def evaluate_folds(
 
 
 def export_models(
-    runs_dir: Path, models_dir: Path, folds: Sequence[str] = FOLDS, run: str = "wagdat-k20", prefix: str = "wagdat-ped"
+    runs_dir: Path,
+    models_dir: Path,
+    folds: Sequence[str] = FOLDS,
+    run: str = "wagdat-modes",
+    prefix: str = "wagdat-ped",
 ) -> list[Path]:
     """Copy each fold's ``best.pt`` of ``run`` to ``models_dir/PREFIX-FOLD.pt`` (atomically), after loading it.
 

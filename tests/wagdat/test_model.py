@@ -189,6 +189,15 @@ def test_mixture_prior_trains_every_parameter(variant: str) -> None:
     assert missing == [] and model.prior.net[-1].weight.grad.abs().sum() > 0
 
 
+def test_mixture_kl_bound_takes_the_nearest_or_the_winning_mode() -> None:
+    kl = {}
+    for assignment in ("posterior", "winner"):
+        model = _model("T", latent=MODES["latent"], loss={**MODES["loss"], "mode_assignment": assignment}).train()
+        torch.manual_seed(5)
+        kl[assignment] = float(model.training_loss(_batch())["kl"])
+    assert kl["winner"] > kl["posterior"] > 0  # the minimum over modes is below the winner's (3 random modes)
+
+
 def test_mixture_prior_samples_visit_the_modes_by_weight() -> None:
     model = _model("T", **MODES)
     head = model.prior.net[-1]
