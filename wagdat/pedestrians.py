@@ -42,7 +42,7 @@ logger = logging.getLogger(__name__)
 # run name -> its training config (in wagdat/configs); "wagdat-modes" is the shipped model (variant T with the
 # 20-mode mixture prior), "wagdat-k20" variant T with the variety term over 20 samples of the Gaussian prior,
 # "wagdat" the same with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C and T+C w/o attention
-# ablations (10 minutes per fold; wagdat-k20 40, the shipped wagdat-modes 20, the baselines 2).
+# ablations (10 minutes per fold; wagdat-k20 40, the shipped wagdat-modes 30, the baselines 2).
 FOLD_CONFIGS = {
     "wagdat": "pedestrians.toml",
     "wagdat-tc": "pedestrians_TC.toml",
