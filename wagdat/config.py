@@ -261,7 +261,8 @@ class LossConfig:
         mode_assignment: which mode c the mixture's KL bound ``KL(q || p_c) - log pi_c`` takes: ``"posterior"``
             (the one that minimises it) or ``"winner"`` (the variety term's best sample's mode, so the posterior,
             that mode and the mode weights all follow the sample that explains the future best; without the
-            variety term the minimum is used).
+            variety term the minimum is used). Measured on ETH/UCY (README): ``"winner"`` collapses the modes
+            (the winner's cross-entropy sits at log 20, validation minADE_20 0.29 against 0.23 after 2 epochs).
     """
 
     gamma: float = 1.0
