@@ -22,7 +22,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         models: str = typer.Option(
             "all",
             "--models",
-            help="Runs: wagdat-modes,wagdat,wagdat-tc,wagdat-tc-noatt,wagdat-k20,mm-mlp,p-lstm,s-lstm,s-gan.",
+            help="Runs: wagdat-modes-ft (from wagdat-modes),wagdat-modes,wagdat,wagdat-tc,wagdat-tc-noatt,wagdat-k20,"
+            "mm-mlp,p-lstm,s-lstm,s-gan.",
         ),
         jobs: int = typer.Option(2, "--jobs", help="Runs at a time (each its own process)."),
         threads: int = typer.Option(1, "--threads", help="torch threads per run."),
@@ -55,7 +56,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         runs: Path = typer.Option(Path("runs/pedestrians"), "--runs", help="The output of `pedestrians train`."),
         models_dir: Path = typer.Option(Path("models"), "--models-dir", help="Where the service finds models."),
         folds: str = typer.Option("all", "--folds", help="Comma-separated folds."),
-        run: str = typer.Option("wagdat-modes", "--run", help="Which trained run to ship."),
+        run: str = typer.Option("wagdat-modes-ft", "--run", help="Which trained run to ship."),
     ) -> None:
         """Ship each fold's model as MODELS_DIR/wagdat-ped-FOLD.pt (served under that name)."""
         from wagdat.data.eth_ucy import FOLDS

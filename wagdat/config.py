@@ -149,6 +149,12 @@ class LatentConfig:
             mode weights; samples visit the modes by decreasing weight, one sample per mode while K <= modes,
             and the variety term trains the modes winner-take-all, as MM-MLP's heads are trained).
         prior_modes: the mixture's component count (``prior = "modes"`` only).
+        point_head: our addition for ``prior = "modes"``: the single-sample prediction (``mode="mean"``, K = 1)
+            becomes a weighted average of the modes' mean trajectories and the constant-velocity one, the
+            weights an MLP of the history encoding trained on that average's ADE (``loss.point_weight``). Its
+            input and the trajectories it averages are detached, so it changes nothing else the model learns;
+            without it, K = 1 is the likeliest mode's mean (measured on ETH/UCY: the mode weights put almost all
+            weight on one mode, whose trajectory is no better than constant velocity).
         mmd_kernel: ``"rbf"`` or ``"imq"`` (inverse multiquadric, as in Wasserstein auto-encoders).
         mmd_bandwidth: kernel scale ``sigma^2`` per latent dimension (the kernel uses ``2 * dim * sigma^2``).
     """
@@ -158,6 +164,7 @@ class LatentConfig:
     encoder_layers: int = 3
     prior: Literal["standard", "history", "modes"] = "history"
     prior_modes: int = 20
+    point_head: bool = False
     mmd_kernel: Literal["rbf", "imq"] = "imq"
     mmd_bandwidth: float = 1.0
 
@@ -167,6 +174,10 @@ class LatentConfig:
             if not isinstance(v, int) or v < 1:
                 raise ValueError(f"latent.{name} must be a positive integer, got {v!r}")
         _choice("latent.prior", self.prior, ("standard", "history", "modes"))
+        if not isinstance(self.point_head, bool):
+            raise ValueError(f"latent.point_head must be true or false, got {self.point_head!r}")
+        if self.point_head and self.prior != "modes":
+            raise ValueError(f"latent.point_head needs latent.prior = 'modes' (got {self.prior!r})")
         _choice("latent.mmd_kernel", self.mmd_kernel, ("rbf", "imq"))
         _positive("latent.mmd_bandwidth", self.mmd_bandwidth)
 
@@ -256,6 +267,9 @@ class LossConfig:
         variety_distance: what the variety term averages over the future steps: ``"squared"`` (the squared
             position error, m^2) or ``"euclidean"`` (the distance, m: the ADE that best-of-K reports and MM-MLP's
             winner-take-all loss).
+        variety_final_weight: add this times the error at the last valid future step to each sample's variety
+            error (which sample wins, and what it is trained on): 0 (default) is the mean over the steps alone;
+            1 weighs the final displacement as much as the average one.
         mode_weight: weight of the cross-entropy between the prior's mode weights and the variety term's
             winning mode (``latent.prior = "modes"`` only; MM-MLP's ``classification_weight``).
         mode_assignment: which mode c the mixture's KL bound ``KL(q || p_c) - log pi_c`` takes: ``"posterior"``
@@ -263,6 +277,8 @@ class LossConfig:
             that mode and the mode weights all follow the sample that explains the future best; without the
             variety term the minimum is used). Measured on ETH/UCY (README): ``"winner"`` collapses the modes
             (the winner's cross-entropy sits at log 20, validation minADE_20 0.29 against 0.23 after 2 epochs).
+        point_weight: weight of the point head's ADE (``latent.point_head`` only; its gradient reaches the head
+            alone).
     """
 
     gamma: float = 1.0
@@ -271,13 +287,16 @@ class LossConfig:
     variety_weight: float = 1.0
     variety_samples: int = 4
     variety_distance: Literal["squared", "euclidean"] = "squared"
+    variety_final_weight: float = 0.0
     mode_weight: float = 0.1
     mode_assignment: Literal["posterior", "winner"] = "posterior"
+    point_weight: float = 1.0
 
     def __post_init__(self) -> None:
         _choice("loss.variety_distance", self.variety_distance, ("squared", "euclidean"))
         _choice("loss.mode_assignment", self.mode_assignment, ("posterior", "winner"))
-        for name in ("gamma", "alpha", "beta", "variety_weight", "mode_weight"):
+        names = ("gamma", "alpha", "beta", "variety_weight", "variety_final_weight", "mode_weight", "point_weight")
+        for name in names:
             _non_negative(f"loss.{name}", getattr(self, name))
         if not isinstance(self.variety_samples, int) or self.variety_samples < 1:
             raise ValueError(f"loss.variety_samples must be a positive integer, got {self.variety_samples!r}")
@@ -313,6 +332,8 @@ class ModelConfig:
         for name, cls in _SECTIONS.items():
             if not isinstance(getattr(self, name), cls):
                 raise ValueError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
+        if self.latent.point_head and self.loss.variety_weight <= 0:
+            raise ValueError("latent.point_head trains on the variety term's samples: loss.variety_weight must be > 0")
 
     # Derived switches: the variant is the single source of truth.
     @property

@@ -34,7 +34,7 @@ from wagdat.dynamics import BicycleState, initial_steering, wrap_angle
 from wagdat.layout import HEADING, POSE_DIM, SPEED, XY
 from wagdat.nn.cvae import GaussianHead, MixtureHead, kl_diag_gaussians, mmd, reparameterize
 from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
-from wagdat.nn.features import FeatureExtractor, rotate
+from wagdat.nn.features import FeatureExtractor, mlp, rotate
 from wagdat.nn.gdat import GDATEncoder
 from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals
 from wagdat.registry import register_model
@@ -58,6 +58,15 @@ def _fit_history(tensor: Tensor | None, mask: Tensor | None, steps: int) -> tupl
             new_mask = torch.cat([mask.new_zeros(*mask.shape[:2], steps - t), mask], dim=2)
         return torch.cat([pad, tensor], dim=2), new_mask
     return tensor, mask
+
+
+def _weighted_poses(poses: Tensor, weights: Tensor) -> Tensor:
+    """``poses [M, C, T, 3]`` averaged over C with ``weights [M, C]`` (summing to 1): x, y linearly, the heading
+    as the direction of the weighted sum of unit vectors. Returns [M, 1, T, 3]."""
+    w = weights[:, :, None]  # [M, C, 1]
+    xy = (w[..., None] * poses[..., :2]).sum(1)  # [M, T, 2]
+    psi = torch.atan2((w * torch.sin(poses[..., 2])).sum(1), (w * torch.cos(poses[..., 2])).sum(1))  # [M, T]
+    return torch.cat([xy, psi[..., None]], dim=-1)[:, None]
 
 
 @register_model("wagdat")
@@ -141,6 +150,10 @@ class SocialWaGDAT(nn.Module):
             self.prior = MixtureHead(
                 d_h, lat.latent_dim, lat.prior_modes, lat.encoder_hidden, lat.encoder_layers, slope
             )
+        # latent.point_head: weights over the modes and constant velocity for the single sample (reads v_h detached).
+        self.point_head = (
+            mlp(d_h, lat.encoder_hidden, lat.prior_modes + 1, lat.encoder_layers, slope) if lat.point_head else None
+        )
         if config.decoder_kind == "bicycle":
             self.decoder: nn.Module = BicycleDecoder(
                 d_h + lat.latent_dim,
@@ -357,8 +370,14 @@ class SocialWaGDAT(nn.Module):
             )[agent]  # [M, D]
             means, logvars, logits = self._prior(v_h)
             m, c, zdim = means.shape
+            speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
+            origin, yaw = inputs["origin"][agent], inputs["yaw"][agent]  # [M, 2], [M]
+            if mode == "mean" and self.point_head is not None:
+                local = self._point_prediction(v_h, means, speed0, delta0, axles, steps).expand(-1, num_samples, -1, -1)
+                return self._to_world(out, agent, local, origin, yaw)
             # Sample k draws from the k-th most likely mode (cycling when K > C); "mean" takes the likeliest
-            # mode's mean for every sample. With one component this is plain sampling from the Gaussian prior.
+            # mode's mean for every sample (latent.point_head: its average of the modes, above). With one
+            # component this is plain sampling from the Gaussian prior.
             order = torch.argsort(logits, dim=-1, descending=True, stable=True)  # [M, C]
             rank = torch.arange(num_samples, device=means.device) % c
             comp = order[:, rank if mode == "sample" else torch.zeros_like(rank)]  # [M, K]
@@ -374,25 +393,54 @@ class SocialWaGDAT(nn.Module):
                     draws = scene_normals(per_scene, agent, lambda c: (c, num_samples, zdim), mean.dtype)
                     noise = torch.cat(draws).to(mean.device)
                 z = reparameterize(mean, logvar, noise)
-            speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
             local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, K, T, 3]
-            origin, yaw = inputs["origin"][agent], inputs["yaw"][agent]  # [M, 2], [M]
-            xy = rotate(local[..., :2], yaw[:, None, None]) + origin[:, None, None]
-            psi = wrap_angle(local[..., 2] + yaw[:, None, None])
-            out[agent] = torch.cat([xy, psi[..., None]], dim=-1)
-            return out
+            return self._to_world(out, agent, local, origin, yaw)
+
+    @staticmethod
+    def _to_world(out: Tensor, agent: Tensor, local: Tensor, origin: Tensor, yaw: Tensor) -> Tensor:
+        """Write ``local`` poses [M, K, T, 3] (each agent's t0 frame) into ``out[agent]`` as world poses."""
+        xy = rotate(local[..., :2], yaw[:, None, None]) + origin[:, None, None]
+        psi = wrap_angle(local[..., 2] + yaw[:, None, None])
+        out[agent] = torch.cat([xy, psi[..., None]], dim=-1)
+        return out
+
+    def _point_prediction(
+        self,
+        v_h: Tensor,
+        means: Tensor,
+        speed0: Tensor,
+        delta0: Tensor,
+        axles: tuple[Tensor, Tensor],
+        steps: int,
+    ) -> Tensor:
+        """``latent.point_head``'s single trajectory [M, 1, T, 3]: the modes' mean trajectories and the
+        constant-velocity one averaged with the head's weights (positions linearly, headings on the circle)."""
+        assert self.point_head is not None
+        modes = self._decode(v_h, means, speed0, delta0, axles, steps)  # [M, C, T, 3]
+        candidates = torch.cat([modes, self._constant_velocity(speed0, steps)], dim=1)  # [M, C + 1, T, 3]
+        return _weighted_poses(candidates, F.softmax(self.point_head(v_h), dim=-1))
+
+    def _constant_velocity(self, speed0: Tensor, steps: int) -> Tensor:
+        """Straight on at the t0 speed, in each agent's t0 frame: [M, 1, T, 3] (the point head's last candidate)."""
+        t = torch.arange(1, steps + 1, dtype=speed0.dtype, device=speed0.device) * self.dt  # [T]
+        x = speed0[:, None] * t  # [M, T]
+        return torch.stack([x, torch.zeros_like(x), torch.zeros_like(x)], dim=-1)[:, None]
 
     # ------------------------------------------------------------------ training
     def training_loss(self, batch: SceneBatch) -> dict[str, Tensor]:
         """Loss terms on a batch with ground truth.
 
-        ``loss = gamma * l2 + alpha * kl + beta * mmd + variety_weight * variety + mode_weight * mode_ce`` where
+        ``loss = gamma * l2 + alpha * kl + beta * mmd + variety_weight * variety + mode_weight * mode_ce
+        + point_weight * point`` where
         ``l2`` is the mean squared position error (m^2) of the posterior sample over valid future steps, ``kl``
         the mean KL(q || p) per agent (nats; for the mixture prior its upper bound ``KL(q || p_c) - log pi_c``
         with c the mode nearest the posterior or the variety term's winner, ``loss.mode_assignment``), ``mmd``
         between the batch's posterior and prior samples, ``variety`` the best-of-K_train error of prior samples
-        (``loss.variety_distance``; 0 when disabled), ``mode_ce`` the cross-entropy of the mode weights against
-        the winning sample's mode (mixture prior only, else 0). ``ade`` (metres, posterior sample) is for logging.
+        (``loss.variety_distance``, plus ``loss.variety_final_weight`` times the last step's; 0 when disabled),
+        ``mode_ce`` the cross-entropy of the mode weights against the winning sample's mode (mixture prior only,
+        else 0), ``point`` the ADE (m) of ``latent.point_head``'s average of the variety samples (else 0; added
+        with ``loss.point_weight``, its gradient reaches the head alone). ``ade`` (metres, posterior sample) is
+        for logging.
 
         Raises:
             ValueError: the batch has no ground truth.
@@ -406,7 +454,8 @@ class SocialWaGDAT(nn.Module):
         has_future = fmask.any(-1)  # [B, N]
         zero = batch.history.new_zeros(())
         if not bool(has_future.any()):
-            return {"loss": zero, "l2": zero, "kl": zero, "mmd": zero, "variety": zero, "mode_ce": zero, "ade": zero}
+            keys = ("loss", "l2", "kl", "mmd", "variety", "mode_ce", "point", "ade")
+            return dict.fromkeys(keys, zero)
         future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
         steps = future.shape[2]
         ctx_valid = self._context_valid(batch, inputs["patches"])
@@ -457,6 +506,11 @@ class SocialWaGDAT(nn.Module):
         if use_variety:
             err = sq[:, 1:] if cfg.loss.variety_distance == "squared" else torch.sqrt(sq[:, 1:] + 1e-12)
             per_sample = (err * m_f[:, None]).sum(-1) / m_f.sum(-1, keepdim=True)  # [M, K]
+            if cfg.loss.variety_final_weight > 0:  # plus the error at each agent's last valid future step
+                steps_idx = torch.arange(1, m_f.shape[-1] + 1, device=m_f.device, dtype=m_f.dtype)
+                last = (m_f * steps_idx).argmax(-1)  # [M]
+                final = err.gather(-1, last[:, None, None].expand(-1, err.shape[1], 1))[..., 0]  # [M, K]
+                per_sample = per_sample + cfg.loss.variety_final_weight * final
             best, winner = per_sample.min(dim=1)
             variety = best.mean()
             if c > 1:
@@ -465,8 +519,19 @@ class SocialWaGDAT(nn.Module):
                     kl = kl_c.gather(1, comp[winner][:, None]).mean()
         else:
             variety = ph
+        point = ph
+        if self.point_head is not None and use_variety:  # the config ensures the variety term is on
+            # The variety samples' trajectories (one per mode in turn) and constant velocity, averaged with the
+            # head's weights; the inputs detached, so this term trains the head alone.
+            probs = F.softmax(self.point_head(v_h.detach()), dim=-1)  # [M, C + 1]
+            weights = torch.cat([probs[:, comp], probs[:, c:]], dim=-1)  # [M, K + 1]
+            candidates = torch.cat([local[:, 1:].detach(), self._constant_velocity(speed0, steps)], dim=1)
+            averaged = _weighted_poses(candidates, weights / weights.sum(-1, keepdim=True))[:, 0]
+            dist = torch.sqrt(((averaged[..., :2] - target) ** 2).sum(-1) + 1e-12)  # [M, T_f]
+            point = (dist * m_f).sum() / valid_steps
         w = cfg.loss
         loss = w.gamma * l2 + w.alpha * kl + w.beta * mmd_term + w.variety_weight * variety + w.mode_weight * mode_ce
+        loss = loss + w.point_weight * point
         return {
             "loss": loss,
             "l2": l2,
@@ -474,6 +539,7 @@ class SocialWaGDAT(nn.Module):
             "mmd": mmd_term,
             "variety": variety,
             "mode_ce": mode_ce,
+            "point": point,
             "ade": ade.detach(),
         }
 

@@ -39,11 +39,13 @@ from wagdat.io import atomic_write_json, atomic_write_text
 
 logger = logging.getLogger(__name__)
 
-# run name -> its training config (in wagdat/configs); "wagdat-modes" is the shipped model (variant T with the
-# 20-mode mixture prior), "wagdat-k20" variant T with the variety term over 20 samples of the Gaussian prior,
-# "wagdat" the same with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C and T+C w/o attention
-# ablations (10 minutes per fold; wagdat-k20 40, the shipped wagdat-modes 30, the baselines 2).
+# run name -> its training config (in wagdat/configs); "wagdat-modes-ft" is the shipped model: a second stage
+# on "wagdat-modes" (variant T with the 20-mode mixture prior), at a lower rate, with the point head for the single
+# sample; "wagdat-k20" variant T with the variety term over 20 samples of the Gaussian prior, "wagdat" the same
+# with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C and T+C w/o attention ablations (10 minutes per
+# fold; wagdat-k20 40, wagdat-modes 30, wagdat-modes-ft 10 more, the baselines 2).
 FOLD_CONFIGS = {
+    "wagdat-modes-ft": "pedestrians_modes_ft.toml",
     "wagdat": "pedestrians.toml",
     "wagdat-tc": "pedestrians_TC.toml",
     "wagdat-tc-noatt": "pedestrians_TC_noatt.toml",
@@ -54,13 +56,16 @@ FOLD_CONFIGS = {
     "s-lstm": "pedestrians_s_lstm.toml",
     "s-gan": "pedestrians_s_gan.toml",
 }
+# run -> the run of the same fold whose best.pt it starts from (``wagdat train --init-from``); trained after it.
+FOLD_INIT = {"wagdat-modes-ft": "wagdat-modes"}
 BUILTIN_BASELINES = ("cvm", "cvm-s", "lr")
 DISPLAY_NAMES = {
     "wagdat": "Social-WaGDAT T (variety K = 4)",
     "wagdat-tc": "Social-WaGDAT T+C",
     "wagdat-tc-noatt": "Social-WaGDAT T+C w/o attention",
     "wagdat-k20": "Social-WaGDAT T, variety K = 20",
-    "wagdat-modes": "Social-WaGDAT T, 20-mode prior (shipped)",
+    "wagdat-modes": "Social-WaGDAT T, 20-mode prior",
+    "wagdat-modes-ft": "Social-WaGDAT T, 20-mode prior, 2nd stage + point head (shipped)",
 }
 DONE_FILE = "done.json"
 K = 20
@@ -133,6 +138,8 @@ def _train_one(run: FoldRun, data_dir: Path, device: str, threads: int) -> tuple
     cmd = [sys.executable, "-m", "wagdat.cli", "train", "--dataset", str(data_dir / run.fold), "--out", str(run.out)]
     if (run.out / "last.pt").exists() and (run.out / "train_state.pt").exists():
         cmd.append("--resume")
+    elif run.model in FOLD_INIT:
+        cmd += ["--init-from", str(run.out.parent / FOLD_INIT[run.model] / "best.pt")]
     # A resumed run takes the model's config as it is now (a raised budget, say); the trainer counts the time spent.
     cmd += ["--config", str(config_path(run.model)), "--device", device, "--threads", str(threads)]
     env = {**os.environ, "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads)}
@@ -165,23 +172,37 @@ def train_folds(
         config_path(m)
     ensure_dataset(root, data_dir, folds)
     runs = [FoldRun(f, m, out / f / m, out / "logs" / f"{f}-{m}.log") for f in folds for m in models]
+    for r in runs:  # a run that starts from another needs that one trained, now or before
+        base = FOLD_INIT.get(r.model)
+        if base and base not in models and not (out / r.fold / base / DONE_FILE).exists():
+            raise UserError(f"{r.fold}/{r.model} starts from {r.fold}/{base}: train it too (--models {base},{r.model})")
     todo = [r for r in runs if not r.done]
     if len(todo) < len(runs):
         logger.info("%d of %d runs already done (their %s): skipped", len(runs) - len(todo), len(runs), DONE_FILE)
-    # The long runs (FOLD_CONFIGS lists them first) start first, so the pool's last minutes are not one long run.
+    # The long runs (FOLD_CONFIGS lists them first) start first, so the pool's last minutes are not one long run;
+    # the runs that start from another come in a second round, after every first-round run has finished.
     order = list(FOLD_CONFIGS)
     todo.sort(key=lambda r: (order.index(r.model), list(folds).index(r.fold)))
+    rounds = [[r for r in todo if r.model not in FOLD_INIT], [r for r in todo if r.model in FOLD_INIT]]
     records: list[dict[str, Any]] = []
     failed: list[str] = []
     with ThreadPoolExecutor(max_workers=jobs) as pool, tqdm(total=len(todo), desc="fold runs", unit="run") as bar:
-        futures = [pool.submit(_train_one, r, data_dir, device, threads) for r in todo]
-        for fut in as_completed(futures):
-            run, rc, seconds = fut.result()
-            records.append({"fold": run.fold, "model": run.model, "rc": rc, "seconds": round(seconds, 1)})
-            if rc != 0:
-                failed.append(f"{run.fold}/{run.model} (exit {rc}, see {run.log})")
-            bar.set_postfix_str(f"last: {run.fold}/{run.model} {seconds / 60:.1f} min")
-            bar.update()
+        broken: set[tuple[str, str]] = set()  # (fold, model) of the runs that failed
+        for batch in rounds:
+            ready = [r for r in batch if (r.fold, FOLD_INIT.get(r.model, "")) not in broken]
+            for r in batch:
+                if r not in ready:
+                    failed.append(f"{r.fold}/{r.model} (not started: {r.fold}/{FOLD_INIT[r.model]} failed)")
+                    bar.update()
+            futures = [pool.submit(_train_one, r, data_dir, device, threads) for r in ready]
+            for fut in as_completed(futures):
+                run, rc, seconds = fut.result()
+                records.append({"fold": run.fold, "model": run.model, "rc": rc, "seconds": round(seconds, 1)})
+                if rc != 0:
+                    broken.add((run.fold, run.model))
+                    failed.append(f"{run.fold}/{run.model} (exit {rc}, see {run.log})")
+                bar.set_postfix_str(f"last: {run.fold}/{run.model} {seconds / 60:.1f} min")
+                bar.update()
     return {"runs": records, "failed": failed}
 
 
@@ -231,7 +252,7 @@ def export_models(
     runs_dir: Path,
     models_dir: Path,
     folds: Sequence[str] = FOLDS,
-    run: str = "wagdat-modes",
+    run: str = "wagdat-modes-ft",
     prefix: str = "wagdat-ped",
 ) -> list[Path]:
     """Copy each fold's ``best.pt`` of ``run`` to ``models_dir/PREFIX-FOLD.pt`` (atomically), after loading it.

@@ -31,7 +31,7 @@ import tomllib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -101,6 +101,11 @@ class TrainSettings:
         num_workers: DataLoader worker processes (0: collate in the training process).
         bucket_pool_batches: batches per size-sorted pool of ``SizeBucketBatchSampler`` (each training batch
             holds scenes of similar agent count, so it pads less); 0: plain shuffled batches.
+        train_only: train only the parameters whose names start with one of these prefixes (module names such
+            as ``"point_head"``; empty: all); the others stay as initialised (``--init-from``) and get no gradient.
+        select: the validation figure that picks ``best.pt`` and drives early stopping: ``"min_ade"`` (minADE_K,
+            the default) or ``"ade_1"`` (the single-sample ADE at the prior's mean, for a run that trains only
+            the single-sample head, ``train_only = ["point_head"]``, where minADE_K does not move).
         bucket_mix_sources: with bucketing, sort each pool by size within each source (network or scene) so
             every batch mixes the sources in their shares (the vehicle config: by raw size most SUMO batches hold
             one network). ``False`` (default): by raw size, which on ETH/UCY keeps the crowds together (8x
@@ -124,8 +129,15 @@ class TrainSettings:
     num_workers: int = 0
     bucket_pool_batches: int = 50
     bucket_mix_sources: bool = False
+    train_only: tuple[str, ...] = ()
+    select: Literal["min_ade", "ade_1"] = "min_ade"
 
     def __post_init__(self) -> None:
+        if isinstance(self.train_only, str) or not all(isinstance(p, str) and p for p in self.train_only):
+            raise ValueError(f"train_only: must be a list of parameter-name prefixes, got {self.train_only!r}")
+        object.__setattr__(self, "train_only", tuple(self.train_only))
+        if self.select not in ("min_ade", "ade_1"):
+            raise ValueError(f"select: must be 'min_ade' or 'ade_1', got {self.select!r}")
         positive = ("lr", "batch_size", "epochs", "val_k", "val_every", "threads")
         for name in positive:
             if not getattr(self, name) > 0:
@@ -250,8 +262,11 @@ def _build_section(cls: type, values: Mapping[str, Any], section: str, source: s
         ok = isinstance(value, expected) and not (expected is not bool and isinstance(value, bool))
         if expected is float and isinstance(value, int) and not isinstance(value, bool):
             ok = True
+        if expected is tuple and isinstance(value, list):  # a TOML array
+            ok = True
         if not ok:
-            raise UserError(f"{source}: [{section}] {key} must be {expected.__name__}, got {value!r}")
+            name = "a list" if expected is tuple else expected.__name__
+            raise UserError(f"{source}: [{section}] {key} must be {name}, got {value!r}")
     try:
         return cls(**{k: (float(v) if isinstance(getattr(defaults, k), float) else v) for k, v in values.items()})
     except ValueError as exc:
@@ -473,21 +488,30 @@ def validate(
     dist: DistInfo,
     seed: int,
 ) -> dict[str, float]:
-    """minADE_K / minFDE_K (metres) of ``model`` over ``batches`` (all ranks' shards summed)."""
+    """minADE_K / minFDE_K, and ADE_1 / FDE_1 of the single prediction at the prior's mean (``mode="mean"``),
+    in metres, of ``model`` over ``batches`` (all ranks' shards summed)."""
     model.eval()
     generator = torch.Generator(device=device).manual_seed(seed + 7919 * dist.rank)
-    sums = torch.zeros(3, dtype=torch.float64)
+    sums = torch.zeros(5, dtype=torch.float64)
     with torch.inference_mode():
         for batch in batches:
             batch = batch.to(device)
-            samples = model.predict(batch.without_future(), k, generator=generator)
-            sums += min_ade_fde_sums(samples, batch.future, batch.future_mask, batch.agent_mask)
+            observed = batch.without_future()
+            samples = model.predict(observed, k, generator=generator)
+            sums[:3] += min_ade_fde_sums(samples, batch.future, batch.future_mask, batch.agent_mask)
+            single = model.predict(observed, 1, mode="mean")
+            sums[3:] += min_ade_fde_sums(single, batch.future, batch.future_mask, batch.agent_mask)[:2]
     model.train()
     sums = _all_reduce_sum(sums.to(device) if device.type == "cuda" else sums, dist).cpu()
     agents = float(sums[2])
+    keys = (f"minADE_{k}", f"minFDE_{k}", "ADE_1", "FDE_1")
     if agents == 0:
-        return {f"minADE_{k}": math.nan, f"minFDE_{k}": math.nan, "val_agents": 0.0}
-    return {f"minADE_{k}": float(sums[0]) / agents, f"minFDE_{k}": float(sums[1]) / agents, "val_agents": agents}
+        return {**dict.fromkeys(keys, math.nan), "val_agents": 0.0}
+    return {
+        **{key: float(sums[i]) / agents for i, key in enumerate(keys[:2])},
+        **{key: float(sums[3 + i]) / agents for i, key in enumerate(keys[2:])},
+        "val_agents": agents,
+    }
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -651,6 +675,25 @@ def _warm_start(model: nn.Module, payload: dict[str, Any], source: str, name: st
         logger.info("initialised from %s: %d tensors copied, %d fresh %s", source, len(shared), len(fresh), fresh)
 
 
+def _trainable_parameters(model: nn.Module, prefixes: tuple[str, ...], where: str, log: bool) -> list[nn.Parameter]:
+    """The parameters ``[train] train_only`` selects (all when empty); the others get ``requires_grad=False``."""
+    if not prefixes:
+        return list(model.parameters())
+    named = dict(model.named_parameters())
+    chosen = {n for n in named if any(n == p or n.startswith(p + ".") for p in prefixes)}
+    unmatched = [p for p in prefixes if not any(n == p or n.startswith(p + ".") for n in named)]
+    if unmatched:
+        parts = sorted({n.split(".")[0] for n in named})
+        raise UserError(
+            f"{where}: [train] train_only {unmatched} matches no parameter of the model (its parts: {', '.join(parts)})"
+        )
+    for name, param in named.items():
+        param.requires_grad_(name in chosen)
+    if log:
+        logger.info("training only %s: %d of %d tensors", list(prefixes), len(chosen), len(named))
+    return [named[n] for n in sorted(chosen)]
+
+
 def train(
     dataset_dir: str | os.PathLike,
     config: TrainConfig | None,
@@ -782,10 +825,13 @@ def train(
             # map, the future encoder at test time): DDP must not wait for their gradients.
             find_unused_parameters=True,
         )
-    optimizer = torch.optim.Adam(model.parameters(), lr=settings.lr, weight_decay=settings.weight_decay)
+    trained = _trainable_parameters(model, settings.train_only, where, dist.is_main)
+    optimizer = torch.optim.Adam(trained, lr=settings.lr, weight_decay=settings.weight_decay)
 
     history: list[dict[str, Any]] = []
-    best: dict[str, Any] = {"epoch": 0, f"minADE_{settings.val_k}": math.inf}
+    ade_key = f"minADE_{settings.val_k}"
+    select_key = ade_key if settings.select == "min_ade" else "ADE_1"
+    best: dict[str, Any] = {"epoch": 0, select_key: math.inf}
     start_epoch = 1
     bad_epochs = 0
     wall_before = 0.0
@@ -806,7 +852,6 @@ def train(
             logger.info("resumed run had stopped early; continuing anyway up to epoch %d", settings.epochs)
             bad_epochs = 0
 
-    ade_key = f"minADE_{settings.val_k}"
     budget_s = settings.max_train_minutes * 60.0
     run_start = time.perf_counter()
     stopped_because = "epochs done"
@@ -839,6 +884,8 @@ def train(
             batch = batch.to(dev)
             terms = wrapped(batch)
             loss = terms["loss"]
+            if not loss.requires_grad:
+                raise UserError(f"{where}: [train] train_only {list(settings.train_only)}: no loss term reaches them")
             if not torch.isfinite(loss):
                 raise RuntimeError(f"non-finite training loss at epoch {epoch}: {_loss_terms_to_float(terms)}")
             optimizer.zero_grad(set_to_none=True)
@@ -868,7 +915,7 @@ def train(
         if epoch % settings.val_every == 0 or last_epoch:
             val = validate(model, val_loader, settings.val_k, dev, dist, settings.seed)
             record["val"] = val
-            if val[ade_key] < best[ade_key]:
+            if val[select_key] < best.get(select_key, math.inf):  # a resumed run may have changed `select`
                 best = {"epoch": epoch, **val}
                 bad_epochs = 0
                 improved = True
@@ -876,13 +923,14 @@ def train(
                 bad_epochs += 1
             if dist.is_main:
                 logger.info(
-                    "epoch %d: loss %.4g, val %s %.3f m, minFDE_%d %.3f m%s",
+                    "epoch %d: loss %.4g, val %s %.3f m, minFDE_%d %.3f m, ADE_1 %.3f m%s",
                     epoch,
                     record["train"].get("loss", math.nan),
                     ade_key,
                     val[ade_key],
                     settings.val_k,
                     val[f"minFDE_{settings.val_k}"],
+                    val["ADE_1"],
                     " (best)" if improved else "",
                 )
         history.append(record)

@@ -8,6 +8,7 @@ from dataclasses import replace
 import pytest
 import torch
 
+from wagdat.baselines.cvm import ConstantVelocity
 from wagdat.checkpoint import load_predictor, save_model
 from wagdat.config import ModelConfig
 from wagdat.data.batch import SceneBatch
@@ -169,7 +170,7 @@ def test_training_loss_gradients_reach_every_parameter(variant: str) -> None:
     model = _model(variant).train()
     batch = replace(_batch(), context_valid=torch.tensor([True, False, True]))
     out = model.training_loss(batch)
-    assert set(out) == {"loss", "l2", "kl", "mmd", "variety", "mode_ce", "ade"}
+    assert set(out) == {"loss", "l2", "kl", "mmd", "variety", "mode_ce", "point", "ade"}
     assert all(torch.isfinite(v) for v in out.values())
     out["loss"].backward()
     missing = [n for n, p in model.named_parameters() if p.grad is None or not bool(p.grad.abs().sum() > 0)]
@@ -183,7 +184,7 @@ MODES = {"latent": {"prior": "modes", "prior_modes": 3}, "loss": {"variety_sampl
 def test_mixture_prior_trains_every_parameter(variant: str) -> None:
     model = _model(variant, **MODES).train()
     out = model.training_loss(_batch())
-    assert all(torch.isfinite(v) for v in out.values()) and float(out["mode_ce"]) > 0
+    assert all(torch.isfinite(v) for v in out.values()) and float(out["mode_ce"].detach()) > 0
     out["loss"].backward()
     missing = [n for n, p in model.named_parameters() if p.grad is None or not bool(p.grad.abs().sum() > 0)]
     assert missing == [] and model.prior.net[-1].weight.grad.abs().sum() > 0
@@ -214,6 +215,57 @@ def test_mixture_prior_samples_visit_the_modes_by_weight() -> None:
     torch.testing.assert_close(means[:, :, 1], means[:, :, 0])
 
 
+POINT = {"latent": {**MODES["latent"], "point_head": True}, "loss": MODES["loss"]}
+
+
+def test_point_head_trains_on_its_own_term_alone() -> None:
+    model = _model("T", **POINT).train()
+    torch.manual_seed(5)
+    out = model.training_loss(_batch())
+    assert float(out["point"]) > 0
+    head = {n for n, _ in model.named_parameters() if n.startswith("point_head.")}
+    out["point"].backward(retain_graph=True)
+    reached = {n for n, p in model.named_parameters() if p.grad is not None and bool(p.grad.abs().sum() > 0)}
+    assert reached == head  # its inputs are detached: nothing else learns from it
+    model.zero_grad(set_to_none=True)
+    (out["loss"] - out["point"]).backward()  # point_weight 1: everything but the point term
+    assert all(p.grad is None or not bool(p.grad.any()) for n, p in model.named_parameters() if n in head)
+
+
+def test_point_head_averages_the_modes_and_constant_velocity_and_leaves_samples_alone() -> None:
+    model = _model("T", **POINT)
+    with torch.no_grad():  # modes apart, variances at the clamp's floor; the head's weights uniform
+        model.prior.net[-1].weight.mul_(10.0)
+        model.prior.net[-1].bias[3:].view(3, 2, -1)[:, 1] = -100.0
+        model.point_head[-1].weight.zero_()
+        model.point_head[-1].bias.zero_()
+        model.point_head[-1].bias[3] = -100.0  # the constant-velocity candidate off: the modes' plain mean
+    batch, agent = _batch(), _batch().agent_mask
+    three = _seeded(model, batch, k=3)  # one sample per mode
+    point = model.predict(batch, 2, mode="mean")
+    gap = float((point[:, :, 0, :, :2] - three[..., :2].mean(2))[agent].abs().amax())
+    assert gap < 0.05 and float((three[:, :, 0] - three[:, :, 1])[agent].abs().amax()) > 2.0
+    torch.testing.assert_close(point[:, :, 1], point[:, :, 0])
+    with torch.no_grad():  # all weight on one mode: the point prediction is that mode's trajectory
+        model.point_head[-1].bias[1] = 100.0
+    one = model.predict(batch, 1, mode="mean")[:, :, 0]
+    nearest = min(float((one - three[:, :, i])[agent][..., :2].abs().amax()) for i in range(3))
+    assert nearest < 0.05
+    with torch.no_grad():  # all weight on the last candidate: the constant-velocity baseline's trajectory
+        model.point_head[-1].bias[3] = 1000.0
+    cv = ConstantVelocity(EXTRA["dt"], EXTRA["history_steps"], EXTRA["horizon_steps"], "vehicle").predict(batch, 1)
+    straight = model.predict(batch, 1, mode="mean")
+    assert float((straight - cv)[agent][..., :2].abs().amax()) < 1e-3
+    torch.testing.assert_close(_seeded(model, batch, k=3), three)  # sampling ignores the head
+
+
+def test_point_head_needs_the_mixture_and_the_variety_term() -> None:
+    with pytest.raises(UserError, match="point_head needs latent.prior"):
+        ModelConfig.from_dict({"latent": {"point_head": True}})
+    with pytest.raises(UserError, match="variety_weight must be > 0"):
+        ModelConfig.from_dict({"latent": POINT["latent"], "loss": {"variety_weight": 0.0}})
+
+
 def test_euclidean_variety_is_at_most_the_root_of_the_squared_one() -> None:
     # Same draws: the best mean distance <= the best-MSE sample's mean distance <= the root of its MSE.
     losses = {}
@@ -223,6 +275,19 @@ def test_euclidean_variety_is_at_most_the_root_of_the_squared_one() -> None:
         losses[distance] = float(model.training_loss(_batch())["variety"])
     assert 0 < losses["euclidean"] <= math.sqrt(losses["squared"]) + 1e-6
     assert losses["euclidean"] != pytest.approx(losses["squared"])
+
+
+def test_variety_final_weight_adds_the_last_steps_error() -> None:
+    # One variety sample: it always wins, so the term is its mean error plus w times its final one (linear in w).
+    terms = {}
+    for weight in (0.0, 1.0, 2.0):
+        model = _model(
+            "T", loss={"variety_samples": 1, "variety_distance": "euclidean", "variety_final_weight": weight}
+        )
+        torch.manual_seed(5)
+        terms[weight] = float(model.train().training_loss(_batch())["variety"])
+    assert terms[1.0] > terms[0.0] > 0
+    assert terms[2.0] - terms[0.0] == pytest.approx(2 * (terms[1.0] - terms[0.0]), rel=1e-4)
 
 
 def test_padding_never_reaches_the_loss() -> None:

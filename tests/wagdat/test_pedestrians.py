@@ -172,6 +172,32 @@ def test_train_and_evaluate_one_fold_end_to_end(tmp_path: Path, monkeypatch: pyt
         export_models(runs, tmp_path / "models", ["hotel"])
 
 
+def test_a_run_that_starts_from_another_trains_after_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """wagdat-modes-ft starts from the fold's wagdat-modes (--init-from); here it trains the point head alone."""
+    _fake_root(tmp_path / "root")
+    model = '[model]\nname = "wagdat"\npreset = "pedestrians"\nvariant = "T"\n[model.latent]\nprior = "modes"\n'
+    model += "prior_modes = 3\n{head}[model.loss]\nvariety_samples = 3\n"
+    train = '[train]\nepochs = 1\nbatch_size = 4\nthreads = 1\nval_k = 3\n{only}[data]\ncontext = "off"\n'
+    configs = {
+        "wagdat-modes": model.format(head="") + train.format(only=""),
+        "wagdat-modes-ft": model.format(head="point_head = true\n")
+        + train.format(only='train_only = ["point_head"]\nselect = "ade_1"\n'),
+    }
+    for name, text in configs.items():
+        (tmp_path / f"{name}.toml").write_text(text)
+    monkeypatch.setattr("wagdat.pedestrians.config_path", lambda m: tmp_path / f"{m}.toml")
+    runs, root, data = tmp_path / "runs", tmp_path / "root", tmp_path / "data"
+    with pytest.raises(UserError, match="starts from eth/wagdat-modes: train it too"):
+        train_folds(root, data, runs, ["eth"], ["wagdat-modes-ft"], jobs=2, device="cpu")
+    summary = train_folds(root, data, runs, ["eth"], ["wagdat-modes-ft", "wagdat-modes"], jobs=2, device="cpu")
+    assert summary["failed"] == [] and [r["model"] for r in summary["runs"]] == ["wagdat-modes", "wagdat-modes-ft"]
+    assert "--init-from" in (runs / "logs" / "eth-wagdat-modes-ft.log").read_text()
+    base = torch.load(runs / "eth" / "wagdat-modes" / "best.pt", weights_only=True)["state_dict"]
+    point = torch.load(runs / "eth" / "wagdat-modes-ft" / "best.pt", weights_only=True)["state_dict"]
+    assert {k for k in point if k not in base} == {k for k in point if k.startswith("point_head.")}
+    assert all(torch.equal(v, point[k]) for k, v in base.items())
+
+
 def test_a_raised_time_budget_continues_finished_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     _fake_root(tmp_path / "root")
     config = tmp_path / "budget.toml"

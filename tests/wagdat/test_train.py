@@ -341,6 +341,35 @@ def test_init_from_copies_the_matching_parameters(dataset: Path, tmp_path: Path)
     assert run_cli([*args, "--out", str(tmp_path / "a"), "--resume"]) != 0
 
 
+def test_train_only_trains_the_named_head_and_selects_on_ade_1(dataset: Path, tmp_path: Path) -> None:
+    """A point-head fine-tune: only ``point_head.*`` moves, best.pt is chosen on the single-sample ADE."""
+    modes = 'preset = "pedestrians"\nvariant = "T"\n[model.latent]\nprior = "modes"\nprior_modes = 3\n'
+    modes += "[model.loss]\nvariety_samples = 3\n"
+    small = "max_train_scenes = 16\nval_max_scenes = 8\npatience = 0\n"
+    base = write_config(tmp_path / "base.toml", "wagdat", small, modes)
+    assert (
+        run_cli(
+            ["train", "--dataset", str(dataset), "--config", str(base), "--epochs", "1", "--out", str(tmp_path / "a")]
+        )
+        == 0
+    )
+    point = modes.replace("prior_modes = 3\n", "prior_modes = 3\npoint_head = true\n")
+    cfg = write_config(tmp_path / "p.toml", "wagdat", small + 'train_only = ["point_head"]\nselect = "ade_1"', point)
+    init = tmp_path / "a" / "best.pt"
+    result = train(dataset, TrainConfig.from_toml(cfg), tmp_path / "b", device="cpu", init_from=init)
+    before, after = read_checkpoint(init)[0]["state_dict"], result.model.state_dict()
+    moved = {k for k in after if k not in before or not torch.equal(after[k], before[k])}
+    assert moved and all(k.startswith("point_head.") for k in moved)
+    assert math.isfinite(result.best["ADE_1"]) and result.best["epoch"] >= 1
+    history = json.loads((tmp_path / "b" / "history.json").read_text())["epochs"]
+    assert all(e["val"]["minADE_5"] == history[0]["val"]["minADE_5"] for e in history)  # the samples did not move
+    wrong = TrainConfig.from_toml(cfg).replace_train(train_only=("pointhead",))
+    with pytest.raises(UserError, match=r"train_only \['pointhead'\] matches no parameter.*point_head"):
+        train(dataset, wrong, tmp_path / "c", device="cpu", init_from=init)
+    with pytest.raises(UserError, match="select: must be"):
+        TrainConfig.from_toml(write_config(tmp_path / "s.toml", train='select = "fde"'))
+
+
 def test_early_stopping_and_time_budget(dataset: Path, tmp_path: Path) -> None:
     frozen = TrainConfig.from_toml(write_config(tmp_path / "c.toml", model_extra="learn = false", train="patience = 1"))
     result = train(dataset, frozen.replace_train(epochs=5), tmp_path / "a", device="cpu")
