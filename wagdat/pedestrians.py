@@ -6,7 +6,9 @@ each on a CPU; ``--device auto`` uses a GPU where one is present). Runs are resu
 ``done.json`` beside its checkpoints and is skipped; one that was interrupted continues with ``--resume`` under
 the model's current config (its time budget counts across resumes), and so does a finished one that stopped on
 its time budget when the config's ``max_train_minutes`` has been raised since. Each process logs to
-``OUT/logs/FOLD-MODEL.log``; a progress bar counts the finished pairs.
+``OUT/logs/FOLD-MODEL.log``; a progress bar counts the finished pairs. A run that starts from another run of its
+fold (``FOLD_INIT``: the shipped ``wagdat-modes-ft`` from ``wagdat-modes``) is started with ``--init-from`` that
+run's ``best.pt`` as soon as that run has finished (and not at all if it failed).
 
 ``wagdat pedestrians evaluate`` scores each fold's test scene with ``wagdat.evaluate`` (best-of-20 per agent,
 the ADE-best sample's FDE, K = 1 at the prior's mean, KDE-NLL, cross-collision) for the trained models and the
@@ -25,7 +27,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -68,6 +70,7 @@ DISPLAY_NAMES = {
     "wagdat-modes-ft": "Social-WaGDAT T, 20-mode prior, 2nd stage + point head (shipped)",
 }
 DONE_FILE = "done.json"
+ONE_SAMPLE_TITLE = "One sample (K = 1: the latent prior's mean; with the point head, its average of the modes and CV)"
 K = 20
 FULL_HORIZON = "4.8s"
 
@@ -179,30 +182,32 @@ def train_folds(
     todo = [r for r in runs if not r.done]
     if len(todo) < len(runs):
         logger.info("%d of %d runs already done (their %s): skipped", len(runs) - len(todo), len(runs), DONE_FILE)
-    # The long runs (FOLD_CONFIGS lists them first) start first, so the pool's last minutes are not one long run;
-    # the runs that start from another come in a second round, after every first-round run has finished.
+    # The long runs (FOLD_CONFIGS lists them first) start first, so the pool's last minutes are not one long run.
+    # A run that starts from another of its fold waits for that one alone: it is queued when that one finishes.
     order = list(FOLD_CONFIGS)
     todo.sort(key=lambda r: (order.index(r.model), list(folds).index(r.fold)))
-    rounds = [[r for r in todo if r.model not in FOLD_INIT], [r for r in todo if r.model in FOLD_INIT]]
+    queued = {(r.fold, r.model) for r in todo}
+    waiting = [r for r in todo if (r.fold, FOLD_INIT.get(r.model, "")) in queued]
     records: list[dict[str, Any]] = []
     failed: list[str] = []
     with ThreadPoolExecutor(max_workers=jobs) as pool, tqdm(total=len(todo), desc="fold runs", unit="run") as bar:
-        broken: set[tuple[str, str]] = set()  # (fold, model) of the runs that failed
-        for batch in rounds:
-            ready = [r for r in batch if (r.fold, FOLD_INIT.get(r.model, "")) not in broken]
-            for r in batch:
-                if r not in ready:
-                    failed.append(f"{r.fold}/{r.model} (not started: {r.fold}/{FOLD_INIT[r.model]} failed)")
-                    bar.update()
-            futures = [pool.submit(_train_one, r, data_dir, device, threads) for r in ready]
-            for fut in as_completed(futures):
+        futures = {pool.submit(_train_one, r, data_dir, device, threads) for r in todo if r not in waiting}
+        while futures:
+            finished, futures = wait(futures, return_when=FIRST_COMPLETED)
+            for fut in finished:
                 run, rc, seconds = fut.result()
                 records.append({"fold": run.fold, "model": run.model, "rc": rc, "seconds": round(seconds, 1)})
                 if rc != 0:
-                    broken.add((run.fold, run.model))
                     failed.append(f"{run.fold}/{run.model} (exit {rc}, see {run.log})")
                 bar.set_postfix_str(f"last: {run.fold}/{run.model} {seconds / 60:.1f} min")
                 bar.update()
+                for dep in [d for d in waiting if d.fold == run.fold and FOLD_INIT[d.model] == run.model]:
+                    waiting.remove(dep)
+                    if rc == 0:
+                        futures.add(pool.submit(_train_one, dep, data_dir, device, threads))
+                    else:
+                        failed.append(f"{dep.fold}/{dep.model} (not started: {run.fold}/{run.model} failed)")
+                        bar.update()
     return {"runs": records, "failed": failed}
 
 
@@ -350,7 +355,7 @@ def format_table1(report: dict[str, Any]) -> str:
         f"no context map at test time. Deterministic baselines (cvm, lr) give one trajectory for all {k} samples.",
         "",
         *table(f"Best-of-{k} per agent (FDE of the ADE-best sample)", f"minADE_{k}", f"minFDE_{k}", True),
-        *table("One sample (K = 1, the latent prior's mean)", "ADE_1_mean", "FDE_1_mean", False),
+        *table(ONE_SAMPLE_TITLE, "ADE_1_mean", "FDE_1_mean", False),
         "### KDE-NLL (nats, lower is better) and cross-collision rate of the samples",
         "",
         "| scene | " + " | ".join(DISPLAY_NAMES.get(m, m) for m in report["models"]) + " |",

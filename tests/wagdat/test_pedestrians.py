@@ -196,6 +196,11 @@ def test_a_run_that_starts_from_another_trains_after_it(tmp_path: Path, monkeypa
     point = torch.load(runs / "eth" / "wagdat-modes-ft" / "best.pt", weights_only=True)["state_dict"]
     assert {k for k in point if k not in base} == {k for k in point if k.startswith("point_head.")}
     assert all(torch.equal(v, point[k]) for k, v in base.items())
+    # A base run that fails leaves its dependent unstarted, and says so.
+    (tmp_path / "wagdat-modes.toml").write_text(configs["wagdat-modes"].replace("prior_modes = 3", "prior_modes = 0"))
+    summary = train_folds(root, data, tmp_path / "runs2", ["eth"], ["wagdat-modes", "wagdat-modes-ft"], jobs=2)
+    assert [r["model"] for r in summary["runs"]] == ["wagdat-modes"] and summary["runs"][0]["rc"] != 0
+    assert "eth/wagdat-modes-ft (not started: eth/wagdat-modes failed)" in summary["failed"]
 
 
 def test_a_raised_time_budget_continues_finished_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
