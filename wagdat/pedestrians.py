@@ -47,12 +47,12 @@ logger = logging.getLogger(__name__)
 # with the default 4, "wagdat-tc" and "wagdat-tc-noatt" the T+C and T+C w/o attention ablations (10 minutes per
 # fold; wagdat-k20 40, wagdat-modes 30, wagdat-modes-ft 10 more, the baselines 2).
 FOLD_CONFIGS = {
-    "wagdat-modes-ft": "pedestrians_modes_ft.toml",
     "wagdat": "pedestrians.toml",
     "wagdat-tc": "pedestrians_TC.toml",
     "wagdat-tc-noatt": "pedestrians_TC_noatt.toml",
     "wagdat-k20": "pedestrians_K20.toml",
     "wagdat-modes": "pedestrians_modes.toml",
+    "wagdat-modes-ft": "pedestrians_modes_ft.toml",
     "mm-mlp": "pedestrians_mm_mlp.toml",
     "p-lstm": "pedestrians_p_lstm.toml",
     "s-lstm": "pedestrians_s_lstm.toml",
@@ -182,8 +182,8 @@ def train_folds(
     todo = [r for r in runs if not r.done]
     if len(todo) < len(runs):
         logger.info("%d of %d runs already done (their %s): skipped", len(runs) - len(todo), len(runs), DONE_FILE)
-    # The long runs (FOLD_CONFIGS lists them first) start first, so the pool's last minutes are not one long run.
-    # A run that starts from another of its fold waits for that one alone: it is queued when that one finishes.
+    # Runs start in FOLD_CONFIGS order, then fold order. A run that starts from another of its fold waits for
+    # that one alone: it is queued when that one finishes.
     order = list(FOLD_CONFIGS)
     todo.sort(key=lambda r: (order.index(r.model), list(folds).index(r.fold)))
     queued = {(r.fold, r.model) for r in todo}

@@ -816,6 +816,8 @@ def train(
     )
     val_loader, _ = _make_loader(val_ds, val_collate, settings.batch_size, False, settings.seed, dist, 0)
 
+    # Before DDP wraps the model: it registers gradient hooks for the parameters that require gradients.
+    trained = _trainable_parameters(model, settings.train_only, where, dist.is_main)
     wrapped: nn.Module = _LossModule(model)
     if dist.enabled:
         wrapped = nn.parallel.DistributedDataParallel(
@@ -825,7 +827,6 @@ def train(
             # map, the future encoder at test time): DDP must not wait for their gradients.
             find_unused_parameters=True,
         )
-    trained = _trainable_parameters(model, settings.train_only, where, dist.is_main)
     optimizer = torch.optim.Adam(trained, lr=settings.lr, weight_decay=settings.weight_decay)
 
     history: list[dict[str, Any]] = []
