@@ -363,6 +363,7 @@ def test_train_only_trains_the_named_head_and_selects_on_ade_1(dataset: Path, tm
     assert math.isfinite(result.best["ADE_1"]) and result.best["epoch"] >= 1
     history = json.loads((tmp_path / "b" / "history.json").read_text())["epochs"]
     assert all(e["val"]["minADE_5"] == history[0]["val"]["minADE_5"] for e in history)  # the samples did not move
+    assert len(history) == 2 and result.best["ADE_1"] == min(e["val"]["ADE_1"] for e in history)
     wrong = TrainConfig.from_toml(cfg).replace_train(train_only=("pointhead",))
     with pytest.raises(UserError, match=r"train_only \['pointhead'\] matches no parameter.*point_head"):
         train(dataset, wrong, tmp_path / "c", device="cpu", init_from=init)
