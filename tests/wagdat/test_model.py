@@ -195,7 +195,7 @@ def test_mixture_kl_bound_takes_the_nearest_or_the_winning_mode() -> None:
     for assignment in ("posterior", "winner"):
         model = _model("T", latent=MODES["latent"], loss={**MODES["loss"], "mode_assignment": assignment}).train()
         torch.manual_seed(5)
-        kl[assignment] = float(model.training_loss(_batch())["kl"])
+        kl[assignment] = float(model.training_loss(_batch())["kl"].detach())
     assert kl["winner"] > kl["posterior"] > 0  # the minimum over modes is below the winner's (3 random modes)
 
 
@@ -222,7 +222,7 @@ def test_point_head_trains_on_its_own_term_alone() -> None:
     model = _model("T", **POINT).train()
     torch.manual_seed(5)
     out = model.training_loss(_batch())
-    assert float(out["point"]) > 0
+    assert float(out["point"].detach()) > 0
     head = {n for n, _ in model.named_parameters() if n.startswith("point_head.")}
     out["point"].backward(retain_graph=True)
     reached = {n for n, p in model.named_parameters() if p.grad is not None and bool(p.grad.abs().sum() > 0)}
@@ -285,7 +285,7 @@ def test_variety_final_weight_adds_the_last_steps_error() -> None:
             "T", loss={"variety_samples": 1, "variety_distance": "euclidean", "variety_final_weight": weight}
         )
         torch.manual_seed(5)
-        terms[weight] = float(model.train().training_loss(_batch())["variety"])
+        terms[weight] = float(model.train().training_loss(_batch())["variety"].detach())
     assert terms[1.0] > terms[0.0] > 0
     assert terms[2.0] - terms[0.0] == pytest.approx(2 * (terms[1.0] - terms[0.0]), rel=1e-4)
 
