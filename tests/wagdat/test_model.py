@@ -272,7 +272,7 @@ def test_euclidean_variety_is_at_most_the_root_of_the_squared_one() -> None:
     for distance in ("squared", "euclidean"):
         model = _model("T", loss={"variety_distance": distance}).train()
         torch.manual_seed(5)
-        losses[distance] = float(model.training_loss(_batch())["variety"])
+        losses[distance] = float(model.training_loss(_batch())["variety"].detach())
     assert 0 < losses["euclidean"] <= math.sqrt(losses["squared"]) + 1e-6
     assert losses["euclidean"] != pytest.approx(losses["squared"])
 
@@ -314,7 +314,7 @@ def test_variety_term_off_in_paper_preset() -> None:
     torch.manual_seed(0)
     model = SocialWaGDAT(ModelConfig.paper(), dt=0.5, history_steps=4, horizon_steps=6)
     out = model.training_loss(_batch())
-    assert float(out["variety"]) == 0.0 and model.prior is None
+    assert float(out["variety"].detach()) == 0.0 and model.prior is None
     assert ModelConfig.vehicles().loss.variety_weight > 0
 
 
