@@ -7,7 +7,7 @@ predictor is scored with
 
 - K samples (``mode="sample"``, K = ``-k``, 20 by default): minADE_K, minFDE_K (FDE of the ADE-best sample, the
   ETH/UCY convention), the independent min-over-samples FDE, miss rate (that FDE > 2 m), KDE-NLL;
-- K = 1 with ``mode="mean"`` (the latent prior's mean; deterministic): ADE / FDE;
+- K = 1 with ``mode="mean"`` (the latent prior's mean, or the point head's average; deterministic): ADE / FDE;
 - at the full horizon only, on the K samples: cross-collision rate and kinematic feasibility.
 
 Written to ``OUT`` (atomically): ``results.json`` (every figure, the settings, model versions, counts of scenes

@@ -118,6 +118,12 @@ def displacement_errors(samples: Tensor, truth: Tensor, mask: Tensor, horizon_st
     return torch.where(mask[:, :, None, :h], err, torch.zeros_like(err))
 
 
+def last_valid_step(mask: Tensor) -> Tensor:
+    """Index of the last ``True`` of ``mask [..., T]`` along its last axis (0 where there is none): ``[...]``."""
+    steps = torch.arange(mask.shape[-1], device=mask.device)
+    return torch.where(mask, steps, torch.full_like(steps, -1)).amax(-1).clamp(min=0)
+
+
 def min_ade_fde(samples: Tensor, truth: Tensor, mask: Tensor, horizon_steps: int | None = None) -> Displacement:
     """minADE_K and minFDE_K per agent, over the first ``horizon_steps`` steps.
 
@@ -140,8 +146,7 @@ def min_ade_fde(samples: Tensor, truth: Tensor, mask: Tensor, horizon_steps: int
     valid = n_valid > 0
     ade = err.sum(-1) / n_valid.clamp(min=1)[:, :, None]  # [B, N, K]
     min_ade, best = ade.min(dim=-1)  # [B, N]
-    steps = torch.arange(h, device=mask.device)
-    last = torch.where(m, steps, torch.full_like(steps, -1)).amax(-1).clamp(min=0)  # [B, N]
+    last = last_valid_step(m)  # [B, N]
     k = samples.shape[2]
     fde = err.gather(-1, last[:, :, None, None].expand(-1, -1, k, 1)).squeeze(-1)  # [B, N, K]
     fde_of_best = fde.gather(-1, best[..., None]).squeeze(-1)

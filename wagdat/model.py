@@ -28,6 +28,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
+from wagdat import metrics
 from wagdat.config import ModelConfig
 from wagdat.data.batch import SceneBatch
 from wagdat.dynamics import BicycleState, initial_steering, wrap_angle
@@ -507,8 +508,7 @@ class SocialWaGDAT(nn.Module):
             err = sq[:, 1:] if cfg.loss.variety_distance == "squared" else torch.sqrt(sq[:, 1:] + 1e-12)
             per_sample = (err * m_f[:, None]).sum(-1) / m_f.sum(-1, keepdim=True)  # [M, K]
             if cfg.loss.variety_final_weight > 0:  # plus the error at each agent's last valid future step
-                steps_idx = torch.arange(1, m_f.shape[-1] + 1, device=m_f.device, dtype=m_f.dtype)
-                last = (m_f * steps_idx).argmax(-1)  # [M]
+                last = metrics.last_valid_step(fmask[sel])  # [M]
                 final = err.gather(-1, last[:, None, None].expand(-1, err.shape[1], 1))[..., 0]  # [M, K]
                 per_sample = per_sample + cfg.loss.variety_final_weight * final
             best, winner = per_sample.min(dim=1)

@@ -11,7 +11,7 @@ fold (``FOLD_INIT``: the shipped ``wagdat-modes-ft`` from ``wagdat-modes``) is s
 run's ``best.pt`` as soon as that run has finished (and not at all if it failed).
 
 ``wagdat pedestrians evaluate`` scores each fold's test scene with ``wagdat.evaluate`` (best-of-20 per agent,
-the ADE-best sample's FDE, K = 1 at the prior's mean, KDE-NLL, cross-collision) for the trained models and the
+the ADE-best sample's FDE, K = 1 with ``mode="mean"``, KDE-NLL, cross-collision) for the trained models and the
 builtin baselines, with no context map (a test scene never has one: maps come from the fold's training files),
 and writes ``results.json`` and ``table.md``: rows = scenes and their mean, columns = models, our figures beside
 the published ones (labelled as published).

@@ -116,8 +116,9 @@ class Predictor(Protocol):
             generator: the source of randomness, for reproducible samples: one generator, or one per scene
                 (``Randomness``: each scene's samples then do not depend on the rest of the batch, up to float
                 rounding).
-            mode: ``"sample"`` draws K samples; ``"mean"`` uses the latent prior's mean (deterministic) and
-                repeats it K times.
+            mode: ``"sample"`` draws K samples; ``"mean"`` gives the model's one deterministic prediction (for
+                a latent model the prior's mean; Social-WaGDAT with ``latent.point_head``: its average of the
+                modes and constant velocity) and repeats it K times.
 
         Returns:
             [B, N, K, T_f, 3] poses; padding agents hold zeros.

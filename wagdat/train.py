@@ -104,7 +104,7 @@ class TrainSettings:
         train_only: train only the parameters whose names start with one of these prefixes (module names such
             as ``"point_head"``; empty: all); the others stay as initialised (``--init-from``) and get no gradient.
         select: the validation figure that picks ``best.pt`` and drives early stopping: ``"min_ade"`` (minADE_K,
-            the default) or ``"ade_1"`` (the single-sample ADE at the prior's mean, for a run that trains only
+            the default) or ``"ade_1"`` (the single-sample ADE, ``mode="mean"``, for a run that trains only
             the single-sample head, ``train_only = ["point_head"]``, where minADE_K does not move).
         bucket_mix_sources: with bucketing, sort each pool by size within each source (network or scene) so
             every batch mixes the sources in their shares (the vehicle config: by raw size most SUMO batches hold
@@ -488,7 +488,7 @@ def validate(
     dist: DistInfo,
     seed: int,
 ) -> dict[str, float]:
-    """minADE_K / minFDE_K, and ADE_1 / FDE_1 of the single prediction at the prior's mean (``mode="mean"``),
+    """minADE_K / minFDE_K, and ADE_1 / FDE_1 of the single deterministic prediction (``mode="mean"``),
     in metres, of ``model`` over ``batches`` (all ranks' shards summed)."""
     model.eval()
     generator = torch.Generator(device=device).manual_seed(seed + 7919 * dist.rank)
