@@ -199,6 +199,17 @@ class DecoderConfig:
             trained with (``wagdat.dynamics``; needs ``max_lateral_accel_mps2`` > 0 to have an effect).
         max_lateral_accel_mps2: the steering bound shrinks with speed to keep ``v^2 tan(delta) / wheelbase``
             below this, m/s^2 (0: no speed-dependent bound). Our addition, see ``wagdat.dynamics``.
+        max_yaw_rate_rps: the steering bound also shrinks with speed to keep the yaw rate ``v tan(delta) /
+            wheelbase`` below this, rad/s (0: none, the default, what checkpoints before it were trained with).
+            With it a higher ``max_lateral_accel_mps2`` can follow SUMO's roundabout turns (README) while the
+            samples stay within ``wagdat.metrics.KinematicLimits``' yaw-rate bound.
+        initial_steer_offset_rad: with a value > 0 the steering angle at t0 (not observed; estimated from the last
+            heading difference) gets a learned offset within +-this (times the speed's steering bound over
+            ``max_steer_rad``), from the history encoding (the same for every sample of an agent), clipped to the
+            speed's steering
+            bound (0: the estimate alone, the default, what checkpoints before it decode with). Measured on the
+            roundabout (README, "Initial steering"): the best control sequence fitted to the truth's first second
+            errs by 0.06 m from the estimate, 0.02 m with a free initial steering.
         substeps: integration sub-steps of the bicycle cell per prediction step.
         default_rear_axle_m: half the wheelbase when the vehicle length is unknown, metres.
         axle_length_fraction: half the wheelbase as a fraction of the vehicle length (wheelbase = 2x).
@@ -223,6 +234,8 @@ class DecoderConfig:
     max_steer_rad: float = 0.6
     steer_rate_bound: Literal["lateral_jerk", "fixed"] = "lateral_jerk"
     max_lateral_accel_mps2: float = 4.0
+    max_yaw_rate_rps: float = 0.0
+    initial_steer_offset_rad: float = 0.0
     substeps: int = 2
     default_rear_axle_m: float = 1.35
     axle_length_fraction: float = 0.3
@@ -248,6 +261,8 @@ class DecoderConfig:
             raise ValueError(f"decoder.max_steer_rad must be below pi/2, got {self.max_steer_rad}")
         _non_negative("decoder.heading_min_step_m", self.heading_min_step_m)
         _non_negative("decoder.max_lateral_accel_mps2", self.max_lateral_accel_mps2)
+        _non_negative("decoder.max_yaw_rate_rps", self.max_yaw_rate_rps)
+        _non_negative("decoder.initial_steer_offset_rad", self.initial_steer_offset_rad)
         _choice("decoder.reference_point", self.reference_point, ("rear_axle", "centre"))
         _choice("decoder.steer_rate_bound", self.steer_rate_bound, ("lateral_jerk", "fixed"))
 

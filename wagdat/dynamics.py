@@ -10,7 +10,8 @@ distances from the reference point to the front / rear axle::
     y'       = v sin(psi + beta)
     psi'     = v cos(beta) tan(delta) / (l_f + l_r)      (= (v / l_r) sin(beta); this form holds at l_r = 0)
     v'       = a
-    delta'   = delta_dot,   |delta| <= min(delta_max, atan(a_lat_max (l_f + l_r) / v^2))   (clipped)
+    delta'   = delta_dot,   |delta| <= min(delta_max, atan(a_lat_max (l_f + l_r) / v^2),
+                                           atan(yaw_rate_max (l_f + l_r) / v))             (clipped)
 
 ``bicycle_step`` integrates them over one sub-step ``h`` with the controls held constant: speed and steering
 angle are linear in time, so their midpoints are exact; the position follows the exact arc of the mid-step
@@ -29,6 +30,9 @@ few hundred rows (``BicycleDecoder``: 1.6-2x faster; the two agree to float roun
 The steering bound shrinks with speed so that the lateral acceleration ``v^2 tan(delta) / (l_f + l_r)`` stays
 below ``a_lat_max``: a fixed bound alone lets a fast, short vehicle (a motorcycle at 35 m/s) turn at several
 rad/s, which no driver does, and makes the untrained decoder spin such agents off the road.
+The optional yaw-rate bound (``max_yaw_rate``, ``None`` by default: no bound) caps
+``psi' <= v tan(delta) / (l_f + l_r)`` the same way, for a lateral bound loose enough to let slow vehicles turn
+faster than the feasibility metric allows.
 
 With ``scale_steer_rate`` (``DecoderConfig.steer_rate_bound = "lateral_jerk"``) the steering rate shrinks with
 the same factor, ``delta_dot * bound(v) / delta_max``: the control is then a share of the steering range the
@@ -95,17 +99,26 @@ class _Axles:
         slip_ratio: ``l_r / (l_f + l_r)`` (``beta = atan(slip_ratio tan(delta))``).
         inv_wheelbase: ``1 / (l_f + l_r)``.
         lat_limit: ``a_lat_max (l_f + l_r)`` or ``None`` (``|delta| <= atan(lat_limit / v^2)``).
-        scale_steer_rate: scale the steering rate by ``bound(v) / max_steer`` (needs ``lat_limit``).
+        yaw_limit: ``yaw_rate_max (l_f + l_r)`` or ``None`` (``|delta| <= atan(yaw_limit / v)``).
+        scale_steer_rate: scale the steering rate by ``bound(v) / max_steer`` (needs a speed-dependent bound).
     """
 
-    __slots__ = ("inv_wheelbase", "lat_limit", "scale_steer_rate", "slip_ratio")
+    __slots__ = ("inv_wheelbase", "lat_limit", "scale_steer_rate", "slip_ratio", "yaw_limit")
 
-    def __init__(self, l_f: Tensor, l_r: Tensor, max_lat_accel: float | None, scale_steer_rate: bool = False) -> None:
+    def __init__(
+        self,
+        l_f: Tensor,
+        l_r: Tensor,
+        max_lat_accel: float | None,
+        scale_steer_rate: bool = False,
+        max_yaw_rate: float | None = None,
+    ) -> None:
         wheelbase = l_f + l_r
         self.slip_ratio = l_r / wheelbase
         self.inv_wheelbase = 1.0 / wheelbase
         self.lat_limit = None if max_lat_accel is None else max_lat_accel * wheelbase
-        self.scale_steer_rate = scale_steer_rate and self.lat_limit is not None
+        self.yaw_limit = None if max_yaw_rate is None else max_yaw_rate * wheelbase
+        self.scale_steer_rate = scale_steer_rate and (self.lat_limit is not None or self.yaw_limit is not None)
 
 
 def _substep(
@@ -119,12 +132,19 @@ def _substep(
     # backwards along its heading instead of stopping.
     v_new = xp.clip(state.v + h * a, 0.0, None)
     v_mid = 0.5 * (state.v + v_new)
-    # delta' = delta_dot, clipped to min(max_steer, atan(a_lat_max (l_f + l_r) / v^2)) at the faster end.
-    if axles.lat_limit is None:
+    # delta' = delta_dot, clipped to min(max_steer, atan(a_lat_max (l_f + l_r) / v^2),
+    # atan(yaw_rate_max (l_f + l_r) / v)) at the faster end (psi' <= v tan(delta) / (l_f + l_r)).
+    if axles.lat_limit is None and axles.yaw_limit is None:
         delta_new = xp.clip(state.delta + h * delta_dot, -max_steer, max_steer)
     else:
         v_fast = xp.maximum(state.v, v_new)
-        bound = xp.clip(xp.arctan(axles.lat_limit / xp.clip(v_fast * v_fast, 1e-6, None)), None, max_steer)
+        bound: Any = None
+        if axles.lat_limit is not None:
+            bound = xp.arctan(axles.lat_limit / xp.clip(v_fast * v_fast, 1e-6, None))
+        if axles.yaw_limit is not None:
+            yaw_bound = xp.arctan(axles.yaw_limit / xp.clip(v_fast, 1e-6, None))
+            bound = yaw_bound if bound is None else xp.minimum(bound, yaw_bound)
+        bound = xp.clip(bound, None, max_steer)
         if axles.scale_steer_rate:
             delta_dot = delta_dot * bound * (1.0 / max_steer)
         delta_new = xp.clip(state.delta + h * delta_dot, -bound, bound)
@@ -151,6 +171,7 @@ def bicycle_step(
     max_steer: float,
     max_lat_accel: float | None = None,
     scale_steer_rate: bool = False,
+    max_yaw_rate: float | None = None,
 ) -> BicycleState:
     """Advance the bicycle by ``h`` seconds under constant controls.
 
@@ -162,11 +183,12 @@ def bicycle_step(
         max_steer: bound of |delta|, radians.
         max_lat_accel: bound of the lateral acceleration, m/s^2 (``None``: only ``max_steer``).
         scale_steer_rate: shrink the steering rate with the speed-dependent bound (module docstring).
+        max_yaw_rate: bound of the yaw rate, rad/s (``None``: none).
 
     Returns:
         The state after ``h`` (psi wrapped).
     """
-    axles = _Axles(l_f, l_r, max_lat_accel, scale_steer_rate)
+    axles = _Axles(l_f, l_r, max_lat_accel, scale_steer_rate, max_yaw_rate)
     new = _substep(state, control[..., ACCEL], control[..., STEER_RATE], h, axles, max_steer)
     return BicycleState(x=new.x, y=new.y, psi=wrap_angle(new.psi), v=new.v, delta=new.delta)
 
@@ -181,6 +203,7 @@ def rollout_bicycle(
     substeps: int = 1,
     max_lat_accel: float | None = None,
     scale_steer_rate: bool = False,
+    max_yaw_rate: float | None = None,
 ) -> tuple[Tensor, BicycleState]:
     """Integrate a control sequence, each control held for ``dt`` and split into ``substeps`` sub-steps.
 
@@ -193,13 +216,14 @@ def rollout_bicycle(
         substeps: integration sub-steps per step.
         max_lat_accel: bound of the lateral acceleration, m/s^2 (``None``: none).
         scale_steer_rate: shrink the steering rate with the speed-dependent bound (module docstring).
+        max_yaw_rate: bound of the yaw rate, rad/s (``None``: none).
 
     Returns:
         ``(poses [..., T, 3], final_state)``: x, y, psi after each step, and the state after the last one
         (``rollout_bicycle_states`` gives every step's speed and steering angle).
     """
     poses, states = rollout_bicycle_states(
-        initial, controls, dt, l_f, l_r, max_steer, substeps, max_lat_accel, scale_steer_rate
+        initial, controls, dt, l_f, l_r, max_steer, substeps, max_lat_accel, scale_steer_rate, max_yaw_rate
     )
     return poses, states[-1]
 
@@ -214,6 +238,7 @@ def rollout_bicycle_states(
     substeps: int = 1,
     max_lat_accel: float | None = None,
     scale_steer_rate: bool = False,
+    max_yaw_rate: float | None = None,
 ) -> tuple[Tensor, list[BicycleState]]:
     """Like ``rollout_bicycle`` but returns every step's state: ``(poses [..., T, 3], [state_1..state_T])``.
 
@@ -221,7 +246,7 @@ def rollout_bicycle_states(
     """
     xp: ModuleType = np if isinstance(controls, np.ndarray) else torch
     h = dt / substeps
-    axles = _Axles(l_f, l_r, max_lat_accel, scale_steer_rate)
+    axles = _Axles(l_f, l_r, max_lat_accel, scale_steer_rate, max_yaw_rate)
     accel, steer_rate = controls[..., ACCEL], controls[..., STEER_RATE]  # [..., T]
     state = initial
     states: list[BicycleState] = []
@@ -233,6 +258,18 @@ def rollout_bicycle_states(
         states.append(state)
     poses = xp.stack([xp.stack([s.x, s.y, s.psi], -1) for s in states], -2)
     return poses, states
+
+
+def steering_bound(
+    speed: Tensor, wheelbase: Tensor, max_steer: float, max_lat_accel: float | None, max_yaw_rate: float | None
+) -> Tensor:
+    """The sub-step's speed-dependent bound of |delta| at ``speed`` (``[...]``, radians; see ``_substep``)."""
+    bound = torch.full_like(speed, max_steer)
+    if max_lat_accel is not None:
+        bound = torch.minimum(bound, torch.atan(max_lat_accel * wheelbase / speed.square().clamp_min(1e-6)))
+    if max_yaw_rate is not None:
+        bound = torch.minimum(bound, torch.atan(max_yaw_rate * wheelbase / speed.clamp_min(1e-6)))
+    return bound
 
 
 def initial_steering(

@@ -167,6 +167,9 @@ class SocialWaGDAT(nn.Module):
                 dec.substeps,
                 dec.max_lateral_accel_mps2 or None,
                 dec.steer_rate_bound == "lateral_jerk",
+                dec.max_yaw_rate_rps or None,
+                dec.initial_steer_offset_rad,
+                d_h,
             )
         else:
             self.decoder = DisplacementDecoder(

@@ -95,6 +95,45 @@ def test_lateral_jerk_bound_scales_the_steering_rate_with_speed() -> None:
         assert v**2 / 2.7 * float(step.delta) / 0.01 <= 4.0 / 0.6 + 1e-9
 
 
+def test_yaw_rate_bound_holds_at_every_speed_and_binds_only_where_it_is_tighter() -> None:
+    # Wheelbase 2.7 m (rear axle), a_lat_max 8 m/s^2, yaw_max 1 rad/s, max_steer 0.6, full steering for 3 s.
+    speeds = torch.tensor([2.0, 5.0, 6.0, 7.0, 12.0, 20.0], dtype=torch.float64)
+    l_f, l_r = torch.full_like(speeds, 2.7), torch.zeros_like(speeds)
+    controls = torch.zeros(6, 6, 2, dtype=torch.float64)
+    controls[..., 1] = 2.0
+    yaw = {}
+    for limit in (None, 1.0):
+        state = BicycleState(x=0 * speeds, y=0 * speeds, psi=0 * speeds, v=speeds.clone(), delta=0 * speeds)
+        poses, _ = rollout_bicycle(state, controls, 0.5, l_f, l_r, 0.6, 4, 8.0, True, limit)
+        yaw[limit] = wrap_angle(poses[:, 1:, 2] - poses[:, :-1, 2]).abs().amax(dim=1) / 0.5
+    assert float(yaw[1.0].max()) <= 1.0 + 1e-9
+    # Without it the same controls turn at 1.27 / 1.33 / 1.14 rad/s at 5 / 6 / 7 m/s (v tan(bound) / 2.7, the
+    # steering bound min(0.6, atan(8 * 2.7 / v^2))); at 2 m/s (0.51 rad/s), 12 and 20 m/s (the lateral bound:
+    # 8 / v rad/s) the yaw bound changes nothing.
+    assert float(yaw[None][1:4].min()) > 1.1
+    torch.testing.assert_close(yaw[1.0][[0, 4, 5]], yaw[None][[0, 4, 5]])
+    assert float(yaw[None][5]) == pytest.approx(0.4, rel=1e-3)
+
+
+def test_yaw_rate_bound_numpy_rollout_matches_torch() -> None:
+    import numpy as np
+
+    from wagdat.dynamics import rollout_bicycle_states
+
+    gen = torch.Generator().manual_seed(3)
+    m = 32
+    speeds = torch.rand(m, generator=gen, dtype=torch.float64) * 25
+    state = BicycleState(x=0 * speeds, y=0 * speeds, psi=0 * speeds, v=speeds, delta=0 * speeds)
+    controls = (torch.rand(m, 10, 2, generator=gen, dtype=torch.float64) - 0.5) * 4
+    l_f, l_r = torch.full_like(speeds, 2.7), torch.zeros_like(speeds)
+    args = (0.5, 0.6, 2, 8.0, True, 1.0)
+    poses, _ = rollout_bicycle_states(state, controls, 0.5, l_f, l_r, *args[1:])
+    state_np = BicycleState(**{k: getattr(state, k).numpy() for k in ("x", "y", "psi", "v", "delta")})
+    poses_np, _ = rollout_bicycle_states(state_np, controls.numpy(), 0.5, l_f.numpy(), l_r.numpy(), *args[1:])
+    assert isinstance(poses_np, np.ndarray)
+    torch.testing.assert_close(torch.from_numpy(poses_np), poses)
+
+
 def test_wrap_angle_range() -> None:
     a = torch.tensor([0.0, math.pi, -math.pi, 3 * math.pi, -3.5 * math.pi, 7.0], dtype=torch.float64)
     w = wrap_angle(a)

@@ -429,6 +429,50 @@ def test_version_2_checkpoint_keeps_the_fixed_steering_rate_bound(tmp_path) -> N
     assert not torch.allclose(_seeded(new.eval(), batch), _seeded(loaded, batch))
 
 
+def test_yaw_rate_bound_from_config_holds_for_the_samples_and_survives_a_checkpoint(tmp_path) -> None:
+    decoder = {"max_lateral_accel_mps2": 8.0, "max_steer_rate_rps": 2.0, "max_yaw_rate_rps": 1.0}
+    bounded = SocialWaGDAT.from_config({"variant": "T+C+K", "decoder": decoder}, EXTRA)
+    with torch.no_grad():  # hard left at a constant speed, every sample
+        bounded.decoder.core.head.bias.copy_(torch.tensor([0.0, 3.0]))
+    free = SocialWaGDAT.from_config({"variant": "T+C+K", "decoder": {**decoder, "max_yaw_rate_rps": 0.0}}, EXTRA)
+    free.load_state_dict(bounded.state_dict())
+    batch = _batch()
+    batch.history[..., SPEED] = 6.0  # where 8 m/s^2 would allow 1.33 rad/s
+    yaw = {}
+    for name, model in (("bounded", bounded.eval()), ("free", free.eval())):
+        out = _seeded(model, batch, k=4)[batch.agent_mask]  # [M, K, T, 3]
+        steps = torch.diff(out[..., HEADING], dim=-1)
+        yaw[name] = float((torch.remainder(steps + math.pi, 2 * math.pi) - math.pi).abs().max()) / 0.5
+    assert yaw["bounded"] <= 1.0 + 1e-5 < 1.1 < yaw["free"]
+    save_model(tmp_path / "m.pt", "wagdat", bounded)
+    loaded = load_predictor(tmp_path / "m.pt")
+    assert isinstance(loaded, SocialWaGDAT) and loaded.config.decoder.max_yaw_rate_rps == 1.0
+    torch.testing.assert_close(_seeded(loaded, batch), _seeded(bounded, batch), atol=0, rtol=0)
+    assert SocialWaGDAT.from_config({"variant": "T+C+K"}, EXTRA).decoder.max_yaw_rate is None  # default: none
+    with pytest.raises(UserError, match="max_yaw_rate_rps"):
+        SocialWaGDAT.from_config({"decoder": {"max_yaw_rate_rps": -1.0}}, EXTRA)
+
+
+def test_learned_initial_steering_from_config_round_trips_and_old_files_load_without_it(tmp_path) -> None:
+    model = SocialWaGDAT.from_config({"variant": "T+C+K", "decoder": {"initial_steer_offset_rad": 0.3}}, EXTRA)
+    assert model.decoder.initial_steer is not None
+    torch.nn.init.normal_(model.decoder.initial_steer.weight, std=1.0)
+    batch = _batch()
+    save_model(tmp_path / "m.pt", "wagdat", model)
+    loaded = load_predictor(tmp_path / "m.pt")
+    assert isinstance(loaded, SocialWaGDAT) and loaded.config.decoder.initial_steer_offset_rad == 0.3
+    torch.testing.assert_close(_seeded(loaded, batch), _seeded(model.eval(), batch), atol=0, rtol=0)
+    # A file saved before the option (no key, no head) loads without the head, as it was trained.
+    _older_checkpoint(tmp_path, SocialWaGDAT.from_config({"variant": "T+C+K"}, EXTRA), 3, ())  # writes v3.pt
+    payload = torch.load(tmp_path / "v3.pt", weights_only=True)
+    del payload["config"]["decoder"]["initial_steer_offset_rad"]
+    torch.save(payload, tmp_path / "v3.pt")
+    old = load_predictor(tmp_path / "v3.pt")
+    assert isinstance(old, SocialWaGDAT) and old.decoder.initial_steer is None
+    with pytest.raises(UserError, match="initial_steer_offset_rad"):
+        SocialWaGDAT.from_config({"decoder": {"initial_steer_offset_rad": -0.1}}, EXTRA)
+
+
 def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
     path = tmp_path / "m.pt"
     save_model(path, "wagdat", SocialWaGDAT.from_config({"variant": "T"}, EXTRA))

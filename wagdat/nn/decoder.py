@@ -10,7 +10,7 @@ import numpy as np
 import torch
 from torch import Tensor, nn
 
-from wagdat.dynamics import BicycleState, rollout_bicycle_states, wrap_angle
+from wagdat.dynamics import BicycleState, rollout_bicycle_states, steering_bound, wrap_angle
 from wagdat.layout import ACCEL, STEER_RATE
 
 
@@ -103,14 +103,32 @@ class BicycleDecoder(nn.Module):
         substeps: int = 2,
         max_lat_accel: float | None = 4.0,
         scale_steer_rate: bool = False,
+        max_yaw_rate: float | None = None,
+        initial_steer_offset: float = 0.0,
+        steer_input_dim: int | None = None,
     ) -> None:
         super().__init__()
         self.core = _GRUCore(in_dim, hidden, 2, input_every_step)
+        # The steering angle at t0 is not observed: the model starts from the one the last heading difference
+        # implies, plus, with initial_steer_offset > 0, a learned offset within +-initial_steer_offset (scaled
+        # down with the speed's steering bound, see forward) from the first steer_input_dim features of the input
+        # (the model passes the history encoding's: the present's steering is no property of the sampled future;
+        # fed the latent too, the offset followed the posterior's z in training and scattered the prior's samples,
+        # README), clipped to the speed's steering bound.
+        # Zero-initialised: it starts as the estimate.
+        self.initial_steer_offset = initial_steer_offset
+        self.steer_input_dim = in_dim if steer_input_dim is None else steer_input_dim
+        self.initial_steer: nn.Linear | None = None
+        if initial_steer_offset > 0:
+            self.initial_steer = nn.Linear(self.steer_input_dim, 1)
+            nn.init.zeros_(self.initial_steer.weight)
+            nn.init.zeros_(self.initial_steer.bias)
         # CPU inference rolls the bicycle out on numpy arrays (see forward); False keeps torch (benchmarks).
         self.numpy_inference = True
         self.scale_steer_rate = scale_steer_rate
         self.max_accel, self.max_decel, self.max_steer_rate = max_accel, max_decel, max_steer_rate
         self.max_steer, self.substeps, self.max_lat_accel = max_steer, substeps, max_lat_accel
+        self.max_yaw_rate = max_yaw_rate
         # Zero initial controls: the untrained decoder rolls the bicycle on at constant speed and steering.
         # Even a small random head (std 1e-2) integrates, over 10 steps of 0.5 s, to metres of error on every
         # agent (measured: ADE 6.9 m against 2.0 m with a zero head on a training batch), which the first
@@ -122,8 +140,16 @@ class BicycleDecoder(nn.Module):
         self, x: Tensor, initial: BicycleState, l_f: Tensor, l_r: Tensor, steps: int, dt: float
     ) -> tuple[Tensor, Tensor, Tensor]:
         raw = self.core(x, steps)  # [M, T, 2]
+        if self.initial_steer is not None:
+            bound = steering_bound(initial.v, l_f + l_r, self.max_steer, self.max_lat_accel, self.max_yaw_rate)
+            # A share of the steering range the speed allows, as the lateral-jerk steering rate: an offset in
+            # radians would reach the whole bound at highway speed (0.017 rad at 25 m/s) with a tiny output.
+            share = torch.tanh(self.initial_steer(x[:, : self.steer_input_dim])[:, 0])
+            offset = share * bound * (self.initial_steer_offset / self.max_steer)
+            delta = torch.maximum(torch.minimum(initial.delta + offset, bound), -bound)
+            initial = BicycleState(x=initial.x, y=initial.y, psi=initial.psi, v=initial.v, delta=delta)
         controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
-        limits = (self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate)
+        limits = (self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate, self.max_yaw_rate)
         if torch.is_grad_enabled() or controls.device.type != "cpu" or not self.numpy_inference:
             poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, *limits)
             return poses, controls, torch.stack([s.v for s in states], dim=-1)  # speeds [M, T]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import torch
 
-from wagdat.dynamics import BicycleState
+from wagdat.dynamics import BicycleState, rollout_bicycle_states
 from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder, saturate
 
 
@@ -79,3 +79,41 @@ def test_bicycle_decoder_numpy_inference_path_matches_torch() -> None:
     torch.testing.assert_close(poses_np, poses.detach(), atol=1e-4, rtol=1e-5)
     torch.testing.assert_close(speeds_np, speeds.detach(), atol=1e-5, rtol=1e-5)
     assert float(poses.detach()[..., :2].abs().max()) > 20.0  # the vehicles went somewhere
+
+
+def test_learned_initial_steering_starts_as_the_estimate_and_stays_within_the_speed_bound() -> None:
+    torch.manual_seed(3)
+    m = 6
+    speed = torch.tensor([2.0, 2.0, 8.0, 8.0, 20.0, 20.0])
+    zeros = torch.zeros(m)
+    init = BicycleState(x=zeros, y=zeros, psi=zeros, v=speed, delta=torch.full((m,), 0.01))
+    l_f, l_r = torch.full((m,), 2.7), torch.zeros(m)
+    x = torch.randn(m, 6)
+    limits = {"max_lat_accel": 4.0, "scale_steer_rate": True, "max_yaw_rate": 1.0}
+    plain = BicycleDecoder(in_dim=6, hidden=16, **limits)
+    learned = BicycleDecoder(in_dim=6, hidden=16, initial_steer_offset=0.3, **limits)
+    learned.core.load_state_dict(plain.core.state_dict())
+    with torch.no_grad():
+        plain.core.head.weight.normal_(std=0.3)
+        learned.core.head.weight.copy_(plain.core.head.weight)
+    # Zero-initialised: the same samples as the estimate alone (0.01 rad is within every speed's bound here).
+    start = learned(x, init, l_f, l_r, 10, 0.5)[0]
+    torch.testing.assert_close(start, plain(x, init, l_f, l_r, 10, 0.5)[0])
+    # ... and the head learns from there: a loss on the poses reaches its weights.
+    start[..., 1].sum().backward()
+    assert learned.initial_steer is not None and learned.initial_steer.weight.grad is not None
+    assert float(learned.initial_steer.weight.grad.abs().sum()) > 0
+    # A saturated offset: +-0.3 rad times the speed's steering bound over 0.6 rad (2 m/s: the whole 0.6 rad;
+    # 8 m/s: atan(4 * 2.7 / 64) = 0.167 rad; 20 m/s: 0.027 rad), the sum clipped to the bound.
+    with torch.no_grad():
+        learned.initial_steer.weight.zero_()
+        learned.initial_steer.weight[0, 0] = 50.0
+    x[:, 0] = torch.tensor([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])
+    bound = torch.atan(torch.minimum(4.0 * 2.7 / speed**2, 1.0 * 2.7 / speed)).clamp(max=0.6)
+    expected = torch.minimum(torch.maximum(0.01 + x[:, 0] * 0.3 * bound / 0.6, -bound), bound)
+    torch.testing.assert_close(expected[:4], torch.tensor([0.31, -0.29, 0.0935, -0.0735]), atol=2e-4, rtol=0)
+    by_hand = BicycleState(x=zeros, y=zeros, psi=zeros, v=speed, delta=expected)
+    controls = saturate(learned.core(x, 10), 4.0, 8.0, 1.0)
+    want, _ = rollout_bicycle_states(by_hand, controls, 0.5, l_f, l_r, 0.6, 2, 4.0, True, 1.0)
+    poses, _, _ = learned(x, init, l_f, l_r, 10, 0.5)
+    torch.testing.assert_close(poses, want, atol=1e-5, rtol=1e-5)
