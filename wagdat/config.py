@@ -206,10 +206,9 @@ class DecoderConfig:
         initial_steer_offset_rad: with a value > 0 the steering angle at t0 (not observed; estimated from the last
             heading difference) gets a learned offset within +-this (times the speed's steering bound over
             ``max_steer_rad``), from the history encoding (the same for every sample of an agent), clipped to the
-            speed's steering
-            bound (0: the estimate alone, the default, what checkpoints before it decode with). Measured on the
-            roundabout (README, "Initial steering"): the best control sequence fitted to the truth's first second
-            errs by 0.06 m from the estimate, 0.02 m with a free initial steering.
+            speed's steering bound (0: the estimate alone, the default, what checkpoints before it decode with).
+            Measured on the roundabout (README, "Initial steering"): the best control sequence fitted to the
+            truth's first second errs by 0.06 m from the estimate, 0.02 m with a free initial steering.
         substeps: integration sub-steps of the bicycle cell per prediction step.
         default_rear_axle_m: half the wheelbase when the vehicle length is unknown, metres.
         axle_length_fraction: half the wheelbase as a fraction of the vehicle length (wheelbase = 2x).

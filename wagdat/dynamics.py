@@ -121,6 +121,17 @@ class _Axles:
         self.scale_steer_rate = scale_steer_rate and (self.lat_limit is not None or self.yaw_limit is not None)
 
 
+def _speed_bound(v: Any, axles: _Axles, max_steer: float, xp: Any) -> Any:
+    """``min(max_steer, atan(lat_limit / v^2), atan(yaw_limit / v))`` over the limits ``axles`` has (one at least)."""
+    bound: Any = None
+    if axles.lat_limit is not None:
+        bound = xp.arctan(axles.lat_limit / xp.clip(v * v, 1e-6, None))
+    if axles.yaw_limit is not None:
+        yaw_bound = xp.arctan(axles.yaw_limit / xp.clip(v, 1e-6, None))
+        bound = yaw_bound if bound is None else xp.minimum(bound, yaw_bound)
+    return xp.clip(bound, None, max_steer)
+
+
 def _substep(
     state: BicycleState, a: Tensor, delta_dot: Tensor, h: float, axles: _Axles, max_steer: float, xp: Any = torch
 ) -> BicycleState:
@@ -137,14 +148,7 @@ def _substep(
     if axles.lat_limit is None and axles.yaw_limit is None:
         delta_new = xp.clip(state.delta + h * delta_dot, -max_steer, max_steer)
     else:
-        v_fast = xp.maximum(state.v, v_new)
-        bound: Any = None
-        if axles.lat_limit is not None:
-            bound = xp.arctan(axles.lat_limit / xp.clip(v_fast * v_fast, 1e-6, None))
-        if axles.yaw_limit is not None:
-            yaw_bound = xp.arctan(axles.yaw_limit / xp.clip(v_fast, 1e-6, None))
-            bound = yaw_bound if bound is None else xp.minimum(bound, yaw_bound)
-        bound = xp.clip(bound, None, max_steer)
+        bound = _speed_bound(xp.maximum(state.v, v_new), axles, max_steer, xp)
         if axles.scale_steer_rate:
             delta_dot = delta_dot * bound * (1.0 / max_steer)
         delta_new = xp.clip(state.delta + h * delta_dot, -bound, bound)
@@ -263,13 +267,12 @@ def rollout_bicycle_states(
 def steering_bound(
     speed: Tensor, wheelbase: Tensor, max_steer: float, max_lat_accel: float | None, max_yaw_rate: float | None
 ) -> Tensor:
-    """The sub-step's speed-dependent bound of |delta| at ``speed`` (``[...]``, radians; see ``_substep``)."""
-    bound = torch.full_like(speed, max_steer)
-    if max_lat_accel is not None:
-        bound = torch.minimum(bound, torch.atan(max_lat_accel * wheelbase / speed.square().clamp_min(1e-6)))
-    if max_yaw_rate is not None:
-        bound = torch.minimum(bound, torch.atan(max_yaw_rate * wheelbase / speed.clamp_min(1e-6)))
-    return bound
+    """The sub-steps' bound of |delta| at ``speed`` (``[...]``, radians): ``max_steer`` shrunk by the lateral and
+    yaw-rate limits given (``None``: not that one)."""
+    if max_lat_accel is None and max_yaw_rate is None:
+        return torch.full_like(speed, max_steer)
+    axles = _Axles(wheelbase, torch.zeros_like(wheelbase), max_lat_accel, max_yaw_rate=max_yaw_rate)
+    return _speed_bound(speed, axles, max_steer, torch)
 
 
 def initial_steering(
