@@ -22,6 +22,7 @@ import argparse
 
 import torch
 
+from wagdat import metrics
 from wagdat.checkpoint import load_predictor
 from wagdat.dynamics import BicycleState, rollout_bicycle_states
 from wagdat.model import SocialWaGDAT
@@ -32,9 +33,9 @@ from wagdat.train import DataSettings, make_collator, make_torch_dataset, open_d
 BANDS = ((0.0, 0.02), (0.02, 0.1), (0.1, 10.0))  # |initial steering angle|, radians
 
 
-def _min_ade(samples: torch.Tensor, truth: torch.Tensor, steps: int) -> torch.Tensor:
-    """``samples [M, K, T, 2]``, ``truth [M, T, 2]`` (fully observed) -> min over K of the ADE over ``steps``."""
-    return (samples[:, :, :steps] - truth[:, None, :steps]).norm(dim=-1).mean(-1).min(dim=1).values
+def _min_ade(samples: torch.Tensor, truth: torch.Tensor, mask: torch.Tensor, steps: int) -> torch.Tensor:
+    """``samples [M, K, T, 2]``, ``truth [M, T, 2]``, ``mask [M, T]`` -> minADE_K over ``steps`` per agent ``[M]``."""
+    return metrics.min_ade_fde(samples[None], truth[None], mask[None], steps).min_ade[0]
 
 
 def _fit(
@@ -87,7 +88,6 @@ def main() -> None:
     ap.add_argument("--max-yaw-rate", type=float, help="rad/s (default: the checkpoint's)")
     ap.add_argument("--samples", type=int, default=20)
     args = ap.parse_args()
-    torch.manual_seed(0)
     model = load_predictor(args.checkpoint)
     if not isinstance(model, SocialWaGDAT) or not isinstance(model.decoder, BicycleDecoder):
         raise SystemExit(f"{args.checkpoint}: not a Social-WaGDAT with the bicycle decoder")
@@ -131,12 +131,13 @@ def main() -> None:
             args.free_initial_steer,
         )
         with torch.no_grad():
-            rows["fit"].append(_min_ade(rollout[:, None], truth, steps)[full])
+            mask = batch.future_mask[agent]
+            rows["fit"].append(_min_ade(rollout[:, None], truth, mask, steps)[full])
             observed = batch.without_future()
             for name, predictor in (("model", model), ("mm-mlp", baseline)):
                 gen = torch.Generator().manual_seed(0)
                 samples = predictor.predict(observed, args.samples, generator=gen)[agent][..., :2]
-                rows[name].append(_min_ade(samples, truth_world, steps)[full])
+                rows[name].append(_min_ade(samples, truth_world, mask, steps)[full])
             rows["delta0"].append(delta0[full].abs())
     r = {k: torch.cat(v) for k, v in rows.items()}
     bounds = f"lateral {lat} m/s^2, steering rate {rate} rad/s, yaw rate {yaw} rad/s"
