@@ -3,16 +3,20 @@
 Usage::
 
     python benchmarks/inference_speed.py [--checkpoint models/wagdat.pt] [--dataset data/sumo] [--scenes 40]
+    python benchmarks/inference_speed.py --against-iid
 
 For each of ``--scenes`` test scenes (one scene per forward pass, K = 20, as the co-simulation sends them), times
 ``predict`` with the bicycle rollout on numpy arrays (the default under inference on the CPU) and on torch
 tensors, alternately in one process (the machine may be shared: compare the two columns of one run only), and
 prints the mean time per scene of each, their ratio and the largest position difference between the two.
+``--against-iid`` times, the same way, the checkpoint's own ``latent.sample_select`` (K-means selection from
+more candidates, for the shipped model) against plain i.i.d. draws, both on the numpy rollout.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -33,6 +37,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("-k", "--num-samples", type=int, default=20)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--repeats", type=int, default=3, help="timed passes per scene and path")
+    p.add_argument("--against-iid", action="store_true", help="the checkpoint's sample selection against i.i.d.")
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
 
@@ -46,8 +51,16 @@ def main(argv: list[str] | None = None) -> int:
     step = max(1, len(test) // args.scenes)
     batches = [collate([test[i]]) for i in range(0, len(test), step)][: args.scenes]
 
-    def run(batch, numpy_path: bool) -> tuple[torch.Tensor, float]:
-        model.decoder.numpy_inference = numpy_path
+    own = model.config
+    iid = dataclasses.replace(own, latent=dataclasses.replace(own.latent, sample_select="iid"))
+
+    def run(batch, default: bool) -> tuple[torch.Tensor, float]:
+        """Time ``predict``; ``default`` is the path as shipped (numpy rollout; with --against-iid, the
+        checkpoint's own selection), ``False`` the reference (torch rollout; i.i.d. draws on the numpy rollout)."""
+        if args.against_iid:
+            model.config = own if default else iid
+        else:
+            model.decoder.numpy_inference = default
         best = float("inf")
         out = torch.empty(0)
         for _ in range(args.repeats):
@@ -62,19 +75,29 @@ def main(argv: list[str] | None = None) -> int:
     for batch in batches:
         run(batch, True)  # warm-up for this shape
         got = {}
-        for numpy_path in (False, True):
-            got[numpy_path], seconds = run(batch, numpy_path)
-            totals[numpy_path] += seconds
+        for default in (False, True):
+            got[default], seconds = run(batch, default)
+            totals[default] += seconds
         mask = batch.agent_mask.bool()
         agents += int(mask.sum())
         worst = max(worst, float((got[True][mask][..., :2] - got[False][mask][..., :2]).abs().max()))
+    model.config = own
     n = len(batches)
-    torch_ms, numpy_ms = totals[False] / n * 1e3, totals[True] / n * 1e3
+    reference_ms, default_ms = totals[False] / n * 1e3, totals[True] / n * 1e3
     setting = f"K = {args.num_samples}, {args.threads} thread(s)"
     print(f"{args.checkpoint}: {n} test scenes, {agents / n:.1f} agents each, {setting}")
-    print(f"  forward pass, rollout on torch tensors: {torch_ms:6.1f} ms per scene (best of {args.repeats})")
-    print(f"  forward pass, rollout on numpy arrays:  {numpy_ms:6.1f} ms per scene")
-    print(f"  ratio {torch_ms / numpy_ms:.2f}x; largest position difference {worst:.2e} m")
+    if args.against_iid:
+        rows = (
+            (f"i.i.d. ({args.num_samples} draws)", reference_ms),
+            (f"{own.latent.sample_select} ({model.candidate_count(args.num_samples)} draws)", default_ms),
+        )
+        for label, ms in rows:
+            print(f"  forward pass, {label + ':':<25}{ms:6.1f} ms per scene (best of {args.repeats})")
+        print(f"  ratio {default_ms / reference_ms:.2f}x")
+        return 0
+    print(f"  forward pass, rollout on torch tensors: {reference_ms:6.1f} ms per scene (best of {args.repeats})")
+    print(f"  forward pass, rollout on numpy arrays:  {default_ms:6.1f} ms per scene")
+    print(f"  ratio {reference_ms / default_ms:.2f}x; largest position difference {worst:.2e} m")
     return 0
 
 

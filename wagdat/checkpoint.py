@@ -131,3 +131,35 @@ def model_class_or_error(path: str | os.PathLike, name: str) -> type:
 def save_model(path: str | os.PathLike, name: str, model: Any, meta: dict[str, Any] | None = None) -> str:
     """Save a registered ``TrainableModel`` (see ``wagdat.registry``); returns the content hash."""
     return save_checkpoint(path, name, model.config_dict(), model.state_dict(), model.extra_state(), meta)
+
+
+# The config keys that change how a trained Social-WaGDAT samples, not what it learned: safe to set afterwards.
+SAMPLING_KEYS = ("sample_select", "sample_candidates")
+
+
+def set_sampling(
+    source: str | os.PathLike, target: str | os.PathLike, select: str, candidates: float | None = None
+) -> str:
+    """Write ``source``'s Social-WaGDAT to ``target`` with ``latent.sample_select`` (and ``sample_candidates``) set.
+
+    The weights and everything else stay as trained; ``meta["sampling"]`` records the source's version and the
+    setting. ``target`` may be ``source`` (written atomically). Returns the new content hash.
+
+    Raises:
+        UserError: an unreadable checkpoint, one that is not Social-WaGDAT, or a bad value (named).
+    """
+    payload, version = read_checkpoint(source)
+    if payload["predictor"] != "wagdat":
+        raise UserError(f"{source}: a {payload['predictor']!r} checkpoint; sample selection is Social-WaGDAT's")
+    latent = {**(payload["config"].get("latent") or {}), "sample_select": select}
+    if candidates is not None:
+        latent["sample_candidates"] = candidates
+    config = {**payload["config"], "latent": latent}
+    cls = model_class_or_error(source, "wagdat")
+    try:  # the new config must build and take the weights, as load_predictor will
+        cls.from_config(config, payload.get("extra", {})).load_state_dict(payload["state_dict"])
+    except (UserError, KeyError, TypeError, ValueError, RuntimeError) as exc:
+        raise UserError(f"{source}: {exc}") from None
+    setting = {k: latent[k] for k in SAMPLING_KEYS if k in latent}
+    meta = {**payload.get("meta", {}), "sampling": {"from_version": version, **setting}}
+    return save_checkpoint(target, "wagdat", config, payload["state_dict"], payload.get("extra", {}), meta)

@@ -1,4 +1,5 @@
-"""CLI commands of the model package: ``wagdat train`` and ``wagdat evaluate`` (registered by ``wagdat.cli``)."""
+"""CLI commands of the model package: ``wagdat train``, ``wagdat evaluate``, the ``pedestrians`` and ``checkpoint``
+groups (registered by ``wagdat.cli``)."""
 
 from __future__ import annotations
 
@@ -9,9 +10,28 @@ import typer
 
 
 def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
-    """Add ``train`` and ``evaluate`` to the root app, and the ``pedestrians`` group."""
+    """Add ``train`` and ``evaluate`` to the root app, and the ``pedestrians`` and ``checkpoint`` groups."""
     peds = typer.Typer(help="ETH/UCY: train the leave-one-scene-out folds, evaluate them (Table 1).")
     app.add_typer(peds, name="pedestrians", no_args_is_help=True)
+    ckpt = typer.Typer(help="Trained checkpoints: change how they sample, without retraining.")
+    app.add_typer(ckpt, name="checkpoint", no_args_is_help=True)
+
+    @ckpt.command("sampling")
+    def checkpoint_sampling(
+        source: Path = typer.Argument(..., help="A trained Social-WaGDAT checkpoint."),
+        out: Path = typer.Option(..., "--out", help="Where the re-configured checkpoint goes (may be SOURCE)."),
+        select: str = typer.Option(
+            "kmeans", "--select", help="iid (K independent prior draws) or kmeans (K-means medoids of more draws)."
+        ),
+        candidates: float | None = typer.Option(
+            None, "--candidates", help="Prior draws per kept sample for kmeans (default: keep the stored value, 2)."
+        ),
+    ) -> None:
+        """Set latent.sample_select / sample_candidates of a trained model; the weights stay as trained."""
+        from wagdat.checkpoint import set_sampling
+
+        version = set_sampling(source, out, select, candidates)
+        typer.echo(f"wrote {out} (version {version}, sample_select {select!r}, from {source})")
 
     @peds.command("train")
     def pedestrians_train(

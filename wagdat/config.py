@@ -157,6 +157,12 @@ class LatentConfig:
             weight on one mode, whose trajectory is no better than constant velocity).
         mmd_kernel: ``"rbf"`` or ``"imq"`` (inverse multiquadric, as in Wasserstein auto-encoders).
         mmd_bandwidth: kernel scale ``sigma^2`` per latent dimension (the kernel uses ``2 * dim * sigma^2``).
+        sample_select: how ``predict`` turns prior draws into its K samples (inference only; training is the
+            same): ``"iid"`` (the paper's: K independent draws) or ``"kmeans"`` (our addition: draw
+            ``ceil(sample_candidates * K)`` and keep the medoids of a K-means clustering of their positions,
+            ``wagdat.selection``; the samples then cover the distribution instead of crowding at its mode, at the
+            cost of decoding more of them; K = 1 with ``mode="mean"`` is unchanged).
+        sample_candidates: the candidates per kept sample for ``sample_select = "kmeans"`` (>= 1; 1 = iid).
     """
 
     latent_dim: int = 32
@@ -167,6 +173,8 @@ class LatentConfig:
     point_head: bool = False
     mmd_kernel: Literal["rbf", "imq"] = "imq"
     mmd_bandwidth: float = 1.0
+    sample_select: Literal["iid", "kmeans"] = "iid"
+    sample_candidates: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("latent_dim", "encoder_hidden", "encoder_layers", "prior_modes"):
@@ -180,6 +188,11 @@ class LatentConfig:
             raise ValueError(f"latent.point_head needs latent.prior = 'modes' (got {self.prior!r})")
         _choice("latent.mmd_kernel", self.mmd_kernel, ("rbf", "imq"))
         _positive("latent.mmd_bandwidth", self.mmd_bandwidth)
+        _choice("latent.sample_select", self.sample_select, ("iid", "kmeans"))
+        if isinstance(self.sample_candidates, bool) or not isinstance(self.sample_candidates, int | float):
+            raise ValueError(f"latent.sample_candidates must be a number, got {self.sample_candidates!r}")
+        if not 1.0 <= self.sample_candidates <= 100.0:
+            raise ValueError(f"latent.sample_candidates must be in [1, 100], got {self.sample_candidates!r}")
 
 
 @dataclass(frozen=True)

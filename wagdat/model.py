@@ -39,6 +39,7 @@ from wagdat.nn.features import FeatureExtractor, mlp, rotate
 from wagdat.nn.gdat import GDATEncoder
 from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals
 from wagdat.registry import register_model
+from wagdat.selection import select_representatives
 
 logger = logging.getLogger(__name__)
 
@@ -379,26 +380,39 @@ class SocialWaGDAT(nn.Module):
             if mode == "mean" and self.point_head is not None:
                 local = self._point_prediction(v_h, means, speed0, delta0, axles, steps).expand(-1, num_samples, -1, -1)
                 return self._to_world(out, agent, local, origin, yaw)
-            # Sample k draws from the k-th most likely mode (cycling when K > C); "mean" takes the likeliest
+            # latent.sample_select = "kmeans": draw S candidates, keep K representatives of them (below).
+            draws = num_samples if mode == "mean" else self.candidate_count(num_samples)
+            # Sample s draws from the s-th most likely mode (cycling when S > C); "mean" takes the likeliest
             # mode's mean for every sample (latent.point_head: its average of the modes, above). With one
             # component this is plain sampling from the Gaussian prior.
             order = torch.argsort(logits, dim=-1, descending=True, stable=True)  # [M, C]
-            rank = torch.arange(num_samples, device=means.device) % c
-            comp = order[:, rank if mode == "sample" else torch.zeros_like(rank)]  # [M, K]
-            index = comp[..., None].expand(m, num_samples, zdim)
-            mean, logvar = means.gather(1, index), logvars.gather(1, index)  # [M, K, Z]
+            rank = torch.arange(draws, device=means.device) % c
+            comp = order[:, rank if mode == "sample" else torch.zeros_like(rank)]  # [M, S]
+            index = comp[..., None].expand(m, draws, zdim)
+            mean, logvar = means.gather(1, index), logvars.gather(1, index)  # [M, S, Z]
             if mode == "mean":
                 z = mean
             else:
                 per_scene = scene_generators(generator, b)
                 if per_scene is None:
-                    noise = torch.randn(m, num_samples, zdim, generator=generator, device=mean.device, dtype=mean.dtype)
-                else:  # [M, K, Z]: the agents are scene-major, as agent_mask orders them
-                    draws = scene_normals(per_scene, agent, lambda c: (c, num_samples, zdim), mean.dtype)
-                    noise = torch.cat(draws).to(mean.device)
+                    noise = torch.randn(m, draws, zdim, generator=generator, device=mean.device, dtype=mean.dtype)
+                else:  # [M, S, Z]: the agents are scene-major, as agent_mask orders them
+                    scene_draws = scene_normals(per_scene, agent, lambda c: (c, draws, zdim), mean.dtype)
+                    noise = torch.cat(scene_draws).to(mean.device)
                 z = reparameterize(mean, logvar, noise)
-            local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, K, T, 3]
+            local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
+            if draws > num_samples:
+                with torch.profiler.record_function("select"):
+                    local = select_representatives(local, num_samples)  # [M, K, T, 3]
             return self._to_world(out, agent, local, origin, yaw)
+
+    def candidate_count(self, num_samples: int) -> int:
+        """The prior draws behind ``num_samples`` samples: ``num_samples`` for ``latent.sample_select = "iid"``,
+        ``ceil(latent.sample_candidates * num_samples)`` for ``"kmeans"``."""
+        latent = self.config.latent
+        if latent.sample_select == "iid":
+            return num_samples
+        return max(num_samples, math.ceil(latent.sample_candidates * num_samples - 1e-9))
 
     @staticmethod
     def _to_world(out: Tensor, agent: Tensor, local: Tensor, origin: Tensor, yaw: Tensor) -> Tensor:

@@ -473,6 +473,84 @@ def test_learned_initial_steering_from_config_round_trips_and_old_files_load_wit
         SocialWaGDAT.from_config({"decoder": {"initial_steer_offset_rad": -0.1}}, EXTRA)
 
 
+def test_kmeans_selection_keeps_k_of_the_candidate_draws_and_leaves_the_mean_alone(tmp_path) -> None:
+    iid = _model()
+    km = _model(latent={"sample_select": "kmeans", "sample_candidates": 2.5})
+    assert km.candidate_count(4) == 10 and iid.candidate_count(4) == 4 and km.candidate_count(1) == 3
+    batch = _batch()
+    candidates = _seeded(iid, batch, k=10)  # the same generator draws the same 10 prior samples
+    kept = _seeded(km, batch, k=4)
+    assert kept.shape == (*candidates.shape[:2], 4, *candidates.shape[3:])
+    agent = batch.agent_mask.bool()
+    hits = (kept[agent].flatten(2)[:, :, None] == candidates[agent].flatten(2)[:, None]).all(-1)  # [M, 4, 10]
+    assert bool((hits.sum(-1) == 1).all()) and bool((hits.sum(1) <= 1).all())  # 4 distinct candidates each
+    assert not torch.equal(kept, candidates[:, :, :4])  # not merely the first draws
+    assert bool((kept[~agent] == 0).all())
+    torch.testing.assert_close(km.predict(batch, 2, mode="mean"), iid.predict(batch, 2, mode="mean"), atol=0, rtol=0)
+    # The setting travels with the checkpoint; a file without it samples i.i.d. as before.
+    save_model(tmp_path / "km.pt", "wagdat", km)
+    loaded = load_predictor(tmp_path / "km.pt")
+    assert isinstance(loaded, SocialWaGDAT) and loaded.config.latent.sample_select == "kmeans"
+    torch.testing.assert_close(_seeded(loaded, batch, k=4), kept, atol=0, rtol=0)
+    payload = torch.load(tmp_path / "km.pt", weights_only=True)
+    del payload["config"]["latent"]["sample_select"], payload["config"]["latent"]["sample_candidates"]
+    torch.save(payload, tmp_path / "old.pt")
+    old = load_predictor(tmp_path / "old.pt")
+    assert isinstance(old, SocialWaGDAT) and old.candidate_count(4) == 4
+    for bad, match in (({"sample_select": "nms"}, "sample_select"), ({"sample_candidates": 0.5}, "sample_candidates")):
+        with pytest.raises(UserError, match=match):
+            SocialWaGDAT.from_config({"latent": bad}, EXTRA)
+
+
+def _cli(*argv: str) -> int:
+    from wagdat.cli import main
+
+    try:
+        main(list(argv))
+    except SystemExit as exc:
+        return int(exc.code or 0)
+    return 0
+
+
+def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tmp_path, capsys) -> None:
+    iid = _model()
+    save_model(tmp_path / "iid.pt", "wagdat", iid)
+    source_bytes = (tmp_path / "iid.pt").read_bytes()
+    assert _cli("checkpoint", "sampling", str(tmp_path / "iid.pt"), "--out", str(tmp_path / "km.pt")) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert (tmp_path / "iid.pt").read_bytes() == source_bytes  # the source is left alone
+    km = load_predictor(tmp_path / "km.pt")
+    assert isinstance(km, SocialWaGDAT) and km.config.latent.sample_select == "kmeans" and km.candidate_count(3) == 6
+    expected = _model(latent={"sample_select": "kmeans"})
+    batch = _batch()
+    torch.testing.assert_close(_seeded(km, batch), _seeded(expected, batch), atol=0, rtol=0)
+    meta = torch.load(tmp_path / "km.pt", weights_only=True)["meta"]["sampling"]
+    assert meta == {
+        "from_version": load_predictor(tmp_path / "iid.pt").info.version,
+        "sample_select": "kmeans",
+        "sample_candidates": 2.0,
+    }
+    # Back to i.i.d. in place, with another factor kept in the config.
+    args = ("checkpoint", "sampling", str(tmp_path / "km.pt"), "--out", str(tmp_path / "km.pt"))
+    assert _cli(*args, "--select", "iid", "--candidates", "3") == 0
+    back = load_predictor(tmp_path / "km.pt")
+    assert isinstance(back, SocialWaGDAT) and back.candidate_count(3) == 3
+    torch.testing.assert_close(_seeded(back, batch), _seeded(iid, batch), atol=0, rtol=0)
+    # Bad input: a clear one-line error, exit 2, nothing written.
+    payload = torch.load(tmp_path / "iid.pt", weights_only=True)
+    torch.save({**payload, "predictor": "mm-mlp"}, tmp_path / "other.pt")
+    capsys.readouterr()
+    for argv, message in (
+        ((str(tmp_path / "iid.pt"), "--select", "nms"), "sample_select"),
+        ((str(tmp_path / "iid.pt"), "--candidates", "0.5"), "sample_candidates"),
+        ((str(tmp_path / "other.pt"),), "'mm-mlp' checkpoint"),
+        ((str(tmp_path / "missing.pt"),), "checkpoint not found"),
+    ):
+        assert _cli("checkpoint", "sampling", *argv, "--out", str(tmp_path / "bad.pt")) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "bad.pt").exists()
+
+
 def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
     path = tmp_path / "m.pt"
     save_model(path, "wagdat", SocialWaGDAT.from_config({"variant": "T"}, EXTRA))

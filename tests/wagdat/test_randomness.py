@@ -20,8 +20,9 @@ EXTRA = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
 
 def _predictor(name: str) -> Predictor:
     torch.manual_seed(0)
-    if name == "wagdat":
-        model = SocialWaGDAT.from_config({"variant": "T+C+K"}, EXTRA).eval()
+    if name in ("wagdat", "wagdat-kmeans"):
+        latent = {"sample_select": "kmeans"} if name == "wagdat-kmeans" else {}
+        model = SocialWaGDAT.from_config({"variant": "T+C+K", "latent": latent}, EXTRA).eval()
         torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)  # as after training (a fresh head is 0)
         return model
     if name == "p-lstm":
@@ -48,7 +49,7 @@ def _gens(*seeds: int) -> list[torch.Generator | None]:
     return [torch.Generator().manual_seed(s) for s in seeds]
 
 
-@pytest.mark.parametrize("name", ["wagdat", "cvm-s", "p-lstm"])
+@pytest.mark.parametrize("name", ["wagdat", "wagdat-kmeans", "cvm-s", "p-lstm"])
 def test_scene_samples_do_not_depend_on_the_batch(name: str) -> None:
     predictor = _predictor(name)
     batch = synthetic_batch(3, 5, 4, 6, generator=torch.Generator().manual_seed(3), spread_m=25.0).without_future()

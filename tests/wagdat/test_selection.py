@@ -1,0 +1,66 @@
+"""K-means selection of representative samples (``wagdat.selection``)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from wagdat.selection import farthest_points, kmeans_medoids, select_representatives
+
+
+def test_farthest_points_start_at_the_mean_and_take_the_far_ends() -> None:
+    x = torch.tensor([[[0.0], [1.0], [2.0], [3.0], [10.0]]])  # mean 3.2: the point at 3 first
+    assert farthest_points(x, 3).tolist() == [[3, 4, 0]]  # then the farthest (10, 7 away), then 0 (3 from 3)
+    with pytest.raises(ValueError, match="k must be in 1..5"):
+        farthest_points(x, 6)
+
+
+def test_kmeans_keeps_one_medoid_per_cluster() -> None:
+    g = torch.Generator().manual_seed(0)
+    centres = torch.tensor([[0.0, 0.0], [20.0, 0.0], [0.0, 20.0]])
+    # 30 points in three tight clusters of 18, 9 and 3 points, shuffled.
+    labels = torch.tensor([0] * 18 + [1] * 9 + [2] * 3)[torch.randperm(30, generator=g)]
+    x = (centres[labels] + 0.1 * torch.randn(30, 2, generator=g))[None]
+    idx = kmeans_medoids(x, 3)[0]
+    assert sorted(labels[idx].tolist()) == [0, 1, 2]
+    # Each medoid is the point nearest its cluster's mean.
+    for i in idx.tolist():
+        members = x[0, labels == labels[i]]
+        assert int((members - members.mean(0)).norm(dim=1).argmin()) == int((x[0, i] == members).all(1).nonzero())
+
+
+def test_kmeans_indices_are_distinct_even_for_duplicate_points() -> None:
+    x = torch.zeros(2, 6, 4)  # every point the same: all centres share one nearest point
+    idx = kmeans_medoids(x, 4)
+    assert all(len(set(row)) == 4 for row in idx.tolist())
+    assert sorted(kmeans_medoids(torch.randn(1, 5, 3), 5)[0].tolist()) == [0, 1, 2, 3, 4]
+
+
+def test_selected_samples_are_input_samples_chosen_per_agent_alone() -> None:
+    g = torch.Generator().manual_seed(1)
+    traj = torch.randn(7, 40, 6, 3, generator=g).cumsum(dim=2)  # [M, S, T, (x, y, heading)]
+    out = select_representatives(traj, 20)
+    assert out.shape == (7, 20, 6, 3)
+    for m in range(7):
+        flat = traj[m].flatten(1)
+        hits = (out[m].flatten(1)[:, None] == flat[None]).all(-1)  # [20, 40]
+        assert bool((hits.sum(1) == 1).all()) and int(hits.any(0).sum()) == 20  # 20 distinct input samples
+        torch.testing.assert_close(select_representatives(traj[m : m + 1], 20)[0], out[m], atol=0, rtol=0)
+    assert select_representatives(traj, 40) is traj
+    with pytest.raises(ValueError, match="k must be in 1..40"):
+        select_representatives(traj, 41)
+
+
+def test_medoids_cover_a_two_mode_distribution_better_than_the_first_draws() -> None:
+    """90 % of the candidates go straight, 10 % turn: 4 i.i.d. draws often miss the turn, the medoids keep it."""
+    g = torch.Generator().manual_seed(2)
+    t = torch.arange(1, 6, dtype=torch.float32)
+    straight = torch.stack([t, torch.zeros(5)], dim=-1)
+    turn = torch.stack([t, 0.5 * t**2], dim=-1)
+    turns = torch.rand(200, 40, generator=g) < 0.1
+    traj = torch.where(turns[..., None, None], turn, straight) + 0.05 * torch.randn(200, 40, 5, 2, generator=g)
+    is_turn = lambda s: (s[..., -1, 1] > 5.0).any(dim=1)  # noqa: E731 - [M, K, T, 2] -> [M]
+    has_turn = turns.any(dim=1)
+    kept = select_representatives(traj, 4)
+    assert bool((is_turn(kept) == has_turn).all())  # every agent with a turning candidate keeps one
+    assert float(is_turn(traj[:, :4])[has_turn].float().mean()) < 0.5  # i.i.d. draws keep it for under half
