@@ -24,7 +24,7 @@ import torch
 
 from wagdat import metrics
 from wagdat.checkpoint import load_predictor, read_checkpoint
-from wagdat.evaluate import _metric_inputs, _scene_networks
+from wagdat.evaluate import NETWORK_LABELS, _metric_inputs, _scene_networks
 from wagdat.model import SocialWaGDAT
 from wagdat.selection import select_representatives
 from wagdat.train import DataSettings, make_collator, make_torch_dataset, open_dataset
@@ -64,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     print("| network | agents | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))
     nets = _scene_networks(split)
-    for net in sorted(set(nets)):
+    # The paper's order (RA, UI, HR) first, then any other network by name, as wagdat evaluate lists them.
+    for net in sorted(set(nets), key=lambda n: (list(NETWORK_LABELS).index(n) if n in NETWORK_LABELS else 99, n)):
         subset = split.subset([i for i, s in enumerate(nets) if s == net][: args.scenes])
         loader = torch.utils.data.DataLoader(make_torch_dataset(subset), batch_size=args.batch_size, collate_fn=list)
         sums = {c: torch.zeros(2, dtype=torch.float64) for c in columns}

@@ -6,9 +6,12 @@ cluster, so the K samples spread over the distribution the way its mass does (ea
 candidates of its cluster). The kept samples are real samples (the medoids, not the cluster means), so whatever
 holds for every sample, kinematic feasibility included, holds for them.
 
-Every agent is clustered on its own, all agents at once (no Python loop over agents): the distances are computed
-element-wise (``torch.cdist`` without the matrix-product form), so an agent's selection does not depend on the other
-agents batched with it.
+Every agent is clustered on its own, all agents at once (no Python loop over agents). Every distance comes from
+one Gram matrix per agent, computed once in float64: a centre is a mean of points, so its distances follow from
+the points' inner products (``|x - c|^2 = x.x - 2 x.c + c.c``), and Lloyd's iterations never touch the coordinates
+again. That keeps the selection to ~100 small tensor operations whatever S is (torch's per-operation overhead,
+not arithmetic, is the cost at these sizes), and float64 keeps the cancellation in the subtraction far below any
+distance that matters.
 """
 
 from __future__ import annotations
@@ -20,9 +23,32 @@ KMEANS_ITERATIONS = 10
 TIE_BREAK = 1e-3
 
 
-def _sq_dist(x: Tensor, c: Tensor) -> Tensor:
-    """Squared distances [M, S, K] between points x [M, S, D] and centres c [M, K, D]."""
-    return torch.cdist(x, c, compute_mode="donot_use_mm_for_euclid_dist").square()
+def _gram(x: Tensor) -> tuple[Tensor, Tensor]:
+    """The Gram matrices [M, S, S] of points x [M, S, D] (float64) and their diagonals [M, S]."""
+    x64 = x.double()
+    gram = torch.bmm(x64, x64.transpose(1, 2))
+    return gram, torch.diagonal(gram, dim1=1, dim2=2)
+
+
+def _check_k(k: int, s: int) -> None:
+    if not 1 <= k <= s:
+        raise ValueError(f"k must be in 1..{s}, got {k}")
+
+
+def _farthest_points(gram: Tensor, sq: Tensor, k: int) -> Tensor:
+    """``farthest_points`` on a Gram matrix [M, S, S] and its diagonal [M, S]."""
+    m, s = sq.shape
+    rows = torch.arange(m, device=sq.device)
+    # |x_i - mean|^2 = x_i.x_i - 2 x_i.mean + mean.mean; the last term is the same for every i.
+    first = (sq - 2.0 * gram.mean(dim=2)).argmin(dim=1)  # [M]
+    pair = sq[:, :, None] + sq[:, None, :] - 2.0 * gram  # [M, S, S] squared distances
+    taken = [first]
+    nearest = pair[rows, first]  # [M, S] squared distance to the nearest point taken
+    for _ in range(k - 1):
+        nxt = nearest.argmax(dim=1)
+        taken.append(nxt)
+        nearest = torch.minimum(nearest, pair[rows, nxt])
+    return torch.stack(taken, dim=1)
 
 
 def farthest_points(x: Tensor, k: int) -> Tensor:
@@ -34,56 +60,65 @@ def farthest_points(x: Tensor, k: int) -> Tensor:
     Returns:
         [M, k] indices into S, distinct per row.
     """
-    m, s, _ = x.shape
-    if not 1 <= k <= s:
-        raise ValueError(f"k must be in 1..{s}, got {k}")
-    rows = torch.arange(m, device=x.device)
-    first = _sq_dist(x, x.mean(dim=1, keepdim=True))[..., 0].argmin(dim=1)  # [M]
-    taken = [first]
-    nearest = _sq_dist(x, x[rows, first][:, None])[..., 0]  # [M, S] squared distance to the nearest taken
-    for _ in range(k - 1):
-        nxt = nearest.argmax(dim=1)
-        taken.append(nxt)
-        nearest = torch.minimum(nearest, _sq_dist(x, x[rows, nxt][:, None])[..., 0])
-    return torch.stack(taken, dim=1)
+    _check_k(k, x.shape[1])
+    return _farthest_points(*_gram(x), k)
+
+
+def _centre_distances(gram: Tensor, sq: Tensor, members: Tensor) -> Tensor:
+    """Squared distances [M, S, K] from every point to the mean of each cluster's ``members`` [M, S, K] (0/1,
+    float64, at least one member per cluster)."""
+    count = members.sum(dim=1)  # [M, K]
+    inner = torch.bmm(gram, members) / count[:, None]  # [M, S, K]: x_i . c_j
+    centre_sq = (members * inner).sum(dim=1) / count  # [M, K]: c_j . c_j
+    return sq[:, :, None] - 2.0 * inner + centre_sq[:, None]
 
 
 def kmeans_medoids(x: Tensor, k: int, iterations: int = KMEANS_ITERATIONS) -> Tensor:
     """The medoids of a K-means clustering of each row's points.
 
-    Lloyd's iterations from farthest-point centres; then each centre, in order, takes the nearest point not taken
-    by an earlier centre (so the k indices are distinct; with k = S every point is kept), of points as near as
-    each other (within ``TIE_BREAK``, relative) the earlier one.
+    Lloyd's iterations from farthest-point centres (each a cluster of one point to start; a cluster left empty
+    keeps its centre), until no assignment changes or ``iterations`` ran; then each centre, in order, takes the
+    nearest point not taken by an earlier centre (so the k indices are distinct; with k = S every point is kept),
+    of points as near as each other (within ``TIE_BREAK``, relative) the earlier one.
 
     Args:
         x: [M, S, D] points (a trajectory flattened to D = T * 2 coordinates).
         k: clusters per row, 1..S.
-        iterations: Lloyd's iterations.
+        iterations: Lloyd's iterations at most.
 
     Returns:
         [M, k] indices into S, distinct per row.
     """
-    m, s, d = x.shape
-    centres = x.gather(1, farthest_points(x, k)[..., None].expand(-1, -1, d))  # [M, k, D]
+    m, s, _ = x.shape
+    _check_k(k, s)
+    gram, sq = _gram(x)
+    members = torch.zeros(m, s, k, dtype=gram.dtype, device=x.device)
+    members.scatter_(1, _farthest_points(gram, sq, k)[:, None, :], 1.0)  # [M, S, k]: one seed point per cluster
+    assign = None
     for _ in range(iterations):
-        assign = _sq_dist(x, centres).argmin(dim=-1)  # [M, S]
-        onehot = torch.nn.functional.one_hot(assign, k).to(x.dtype)  # [M, S, k]
-        count = onehot.sum(dim=1)  # [M, k]
-        means = torch.einsum("msk,msd->mkd", onehot, x) / count.clamp(min=1)[..., None]
-        centres = torch.where(count[..., None] > 0, means, centres)  # an empty cluster keeps its centre
+        new = _centre_distances(gram, sq, members).argmin(dim=-1)  # [M, S]
+        if assign is not None and torch.equal(new, assign):
+            break
+        assign = new
+        update = torch.zeros_like(members).scatter_(2, assign[..., None], 1.0)
+        # A cluster left without points keeps its centre (its previous members define it).
+        members = torch.where(update.sum(dim=1, keepdim=True) > 0, update, members)
     # A two-point cluster's mean is as far from both: a tie that float noise would break differently from one
     # batch to the next. Scaling each distance by up to 1 + TIE_BREAK with the draw's index breaks such ties
     # (equal up to rounding) toward the earlier draw and leaves real differences alone.
-    order = torch.arange(s, device=x.device, dtype=x.dtype) / s
-    dist = _sq_dist(x, centres).transpose(1, 2) * (1.0 + TIE_BREAK * order)  # [M, k, S]
-    rows = torch.arange(m, device=x.device)
-    free = torch.ones(m, s, dtype=torch.bool, device=x.device)
-    picked = []
-    for j in range(k):
-        i = dist[:, j].masked_fill(~free, float("inf")).argmin(dim=1)  # [M]
-        free[rows, i] = False
-        picked.append(i)
-    return torch.stack(picked, dim=1)
+    order = torch.arange(s, device=x.device, dtype=gram.dtype) / s
+    dist = _centre_distances(gram, sq, members).clamp(min=0.0).transpose(1, 2) * (1.0 + TIE_BREAK * order)
+    picked = dist.argmin(dim=2)  # [M, k]
+    if bool((picked.sort(dim=1).values.diff(dim=1) == 0).any()):  # two centres share a nearest point: resolve
+        rows = torch.arange(m, device=x.device)
+        free = torch.ones(m, s, dtype=torch.bool, device=x.device)
+        chosen = []
+        for j in range(k):
+            i = dist[:, j].masked_fill(~free, float("inf")).argmin(dim=1)  # [M]
+            free[rows, i] = False
+            chosen.append(i)
+        picked = torch.stack(chosen, dim=1)
+    return picked
 
 
 def select_representatives(trajectories: Tensor, k: int) -> Tensor:
@@ -100,8 +135,7 @@ def select_representatives(trajectories: Tensor, k: int) -> Tensor:
         ValueError: k not in 1..S.
     """
     m, s, t, p = trajectories.shape
-    if not 1 <= k <= s:
-        raise ValueError(f"k must be in 1..{s}, got {k}")
+    _check_k(k, s)
     if s == k:
         return trajectories
     index = kmeans_medoids(trajectories[..., :2].reshape(m, s, t * 2), k)

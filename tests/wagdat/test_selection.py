@@ -64,3 +64,14 @@ def test_medoids_cover_a_two_mode_distribution_better_than_the_first_draws() -> 
     kept = select_representatives(traj, 4)
     assert bool((is_turn(kept) == has_turn).all())  # every agent with a turning candidate keeps one
     assert float(is_turn(traj[:, :4])[has_turn].float().mean()) < 0.5  # i.i.d. draws keep it for under half
+
+
+def test_selection_does_not_move_with_the_frame_origin() -> None:
+    """Distances come from a float64 Gram matrix: 300 m away from the origin (world coordinates of a large
+    network) the same samples are kept, where float32 centre arithmetic changed the choice for some agents."""
+    g = torch.Generator().manual_seed(3)
+    steps = torch.randn(60, 40, 10, 2, generator=g) * torch.tensor([1.0, 0.05]) + torch.tensor([5.0, 0.0])
+    traj = steps.cumsum(dim=2)  # [M, S, T, 2]: forward at ~5 m per step, spread sideways by centimetres
+    flat = traj.reshape(60, 40, 20)
+    shifted = flat + torch.tensor([300.0, -250.0]).repeat(10)
+    torch.testing.assert_close(kmeans_medoids(shifted, 20), kmeans_medoids(flat, 20), atol=0, rtol=0)
