@@ -162,7 +162,9 @@ class LatentConfig:
             ``ceil(sample_candidates * K)`` and keep the medoids of a K-means clustering of their positions,
             ``wagdat.selection``; the samples then cover the distribution instead of crowding at its mode, at the
             cost of decoding more of them; K = 1 with ``mode="mean"`` is unchanged).
-        sample_candidates: the candidates per kept sample for ``sample_select = "kmeans"`` (>= 1; 1 = iid).
+        sample_candidates: the candidates per kept sample for ``sample_select = "kmeans"``, 1 to 4 (1: i.i.d.;
+            measured on validation, the gain levels off by 2-3, while the decoding cost grows linearly and the
+            selection's memory with the square: S x S distances per agent).
     """
 
     latent_dim: int = 32
@@ -191,8 +193,8 @@ class LatentConfig:
         _choice("latent.sample_select", self.sample_select, ("iid", "kmeans"))
         if isinstance(self.sample_candidates, bool) or not isinstance(self.sample_candidates, int | float):
             raise ValueError(f"latent.sample_candidates must be a number, got {self.sample_candidates!r}")
-        if not 1.0 <= self.sample_candidates <= 100.0:
-            raise ValueError(f"latent.sample_candidates must be in [1, 100], got {self.sample_candidates!r}")
+        if not 1.0 <= self.sample_candidates <= 4.0:
+            raise ValueError(f"latent.sample_candidates must be in [1, 4], got {self.sample_candidates!r}")
 
 
 @dataclass(frozen=True)

@@ -497,8 +497,14 @@ def test_kmeans_selection_keeps_k_of_the_candidate_draws_and_leaves_the_mean_alo
     torch.save(payload, tmp_path / "old.pt")
     old = load_predictor(tmp_path / "old.pt")
     assert isinstance(old, SocialWaGDAT) and old.candidate_count(4) == 4
-    for bad, match in (({"sample_select": "nms"}, "sample_select"), ({"sample_candidates": 0.5}, "sample_candidates")):
-        with pytest.raises(UserError, match=match):
+    bad_values = (
+        {"sample_select": "nms"},
+        {"sample_candidates": 0.5},
+        {"sample_candidates": 5},
+        {"sample_candidates": "2"},
+    )
+    for bad in bad_values:
+        with pytest.raises(UserError, match=next(iter(bad))):
             SocialWaGDAT.from_config({"latent": bad}, EXTRA)
 
 
