@@ -23,12 +23,13 @@ import argparse
 import torch
 
 from wagdat import metrics
-from wagdat.checkpoint import load_predictor
+from wagdat.checkpoint import load_predictor, read_checkpoint
 from wagdat.dynamics import BicycleState, rollout_bicycle_states
+from wagdat.evaluate import checkpoint_data_settings
 from wagdat.model import SocialWaGDAT
 from wagdat.nn.decoder import BicycleDecoder, saturate
 from wagdat.nn.features import rotate
-from wagdat.train import DataSettings, make_collator, make_torch_dataset, open_dataset
+from wagdat.train import make_collator, make_torch_dataset, open_dataset
 
 BANDS = ((0.0, 0.02), (0.02, 0.1), (0.1, 10.0))  # |initial steering angle|, radians
 
@@ -103,7 +104,7 @@ def main() -> None:
         raise SystemExit(f"{args.dataset}: no test scenes of network {args.network!r}")
     idx = idx[:: max(1, len(idx) // args.scenes)][: args.scenes]
     ds = make_torch_dataset(split.subset(idx))
-    collate = make_collator(data.maps, DataSettings(), True)
+    collate = make_collator(data.maps, checkpoint_data_settings(read_checkpoint(args.checkpoint)[0]), True)
     steps = args.fit_steps
     rows: dict[str, list[torch.Tensor]] = {"delta0": [], "fit": [], "model": [], "mm-mlp": []}
     for start in range(0, len(ds), 8):

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import math
 import time
 from pathlib import Path
 
@@ -24,10 +23,10 @@ import torch
 
 from wagdat import metrics
 from wagdat.checkpoint import load_predictor, read_checkpoint
-from wagdat.evaluate import NETWORK_LABELS, _metric_inputs, _scene_networks
+from wagdat.evaluate import NETWORK_LABELS, _metric_inputs, _scene_networks, checkpoint_data_settings
 from wagdat.model import SocialWaGDAT
-from wagdat.selection import select_representatives
-from wagdat.train import DataSettings, make_collator, make_torch_dataset, open_dataset
+from wagdat.selection import candidate_count, select_representatives
+from wagdat.train import make_collator, make_torch_dataset, open_dataset
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,12 +52,11 @@ def main(argv: list[str] | None = None) -> int:
     latent = dataclasses.replace(model.config.latent, sample_select="iid")
     model.config = dataclasses.replace(model.config, latent=latent)
     payload, _ = read_checkpoint(args.checkpoint)
-    known = DataSettings.__dataclass_fields__
-    settings = DataSettings(**{key: v for key, v in payload["meta"]["config"]["data"].items() if key in known})
+    settings = checkpoint_data_settings(payload)
     data = open_dataset(args.dataset)
     split = data.split(args.split)
     collate = make_collator(data.maps, settings, use_context=model.info.uses_context)
-    draws = max(k, max(math.ceil(f * k - 1e-9) for f in factors))
+    draws = max(candidate_count(k, f) for f in factors)
     columns = ["iid"] + [f"kmeans x{f:g}" for f in factors]
     print(f"{args.checkpoint}: {args.split} split, first {args.scenes} scenes per network, K = {k}, {draws} draws")
     print("| network | agents | " + " | ".join(columns) + " |")
@@ -79,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
             picks = {"iid": samples[:, :, :k]}
             for f, column in zip(factors, columns[1:], strict=True):
                 kept = samples.new_zeros(*samples.shape[:2], k, *samples.shape[3:])
-                kept[agent] = select_representatives(samples[agent][:, : math.ceil(f * k - 1e-9)], k)
+                kept[agent] = select_representatives(samples[agent][:, : candidate_count(k, f)], k)
                 picks[column] = kept
             for column, picked in picks.items():
                 x = _metric_inputs(batch, picked, data.dt, data.kind)

@@ -130,6 +130,12 @@ def _scene_networks(split: Any) -> list[str]:
     return [split.source_of(i) for i in range(len(split))]
 
 
+def checkpoint_data_settings(payload: Mapping[str, Any]) -> DataSettings:
+    """The ``[data]`` settings (context patches) a checkpoint was trained with; defaults where it names none."""
+    cfg = payload.get("meta", {}).get("config", {}).get("data", {})
+    return DataSettings(**{k: v for k, v in cfg.items() if k in DataSettings.__dataclass_fields__})
+
+
 def _load_entries(
     checkpoints: Sequence[str | os.PathLike], baselines: Sequence[str], data: DatasetBundle
 ) -> list[_Entry]:
@@ -143,9 +149,7 @@ def _load_entries(
         info = predictor.info
         if abs(info.dt - data.dt) > 1e-6:
             raise UserError(f"{path}: model steps are {info.dt} s, dataset {data.path} has {data.dt} s")
-        cfg = payload.get("meta", {}).get("config", {}).get("data", {})
-        known = {k: v for k, v in cfg.items() if k in DataSettings.__dataclass_fields__}
-        patch = DataSettings(**known) if info.uses_context else None
+        patch = checkpoint_data_settings(payload) if info.uses_context else None
         horizon = min(info.horizon_steps, data.horizon_steps)
         entries.append(_Entry(info.name, predictor, str(path), patch, horizon))
     if baselines:

@@ -39,7 +39,7 @@ from wagdat.nn.features import FeatureExtractor, mlp, rotate
 from wagdat.nn.gdat import GDATEncoder
 from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals
 from wagdat.registry import register_model
-from wagdat.selection import select_representatives
+from wagdat.selection import candidate_count, select_representatives
 
 logger = logging.getLogger(__name__)
 
@@ -412,7 +412,7 @@ class SocialWaGDAT(nn.Module):
         latent = self.config.latent
         if latent.sample_select == "iid":
             return num_samples
-        return max(num_samples, math.ceil(latent.sample_candidates * num_samples - 1e-9))
+        return candidate_count(num_samples, latent.sample_candidates)
 
     @staticmethod
     def _to_world(out: Tensor, agent: Tensor, local: Tensor, origin: Tensor, yaw: Tensor) -> Tensor:

@@ -16,11 +16,19 @@ distance that matters.
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import Tensor
 
 KMEANS_ITERATIONS = 10
 TIE_BREAK = 1e-3
+
+
+def candidate_count(k: int, factor: float) -> int:
+    """The draws behind ``k`` kept samples at ``factor`` candidates per kept sample: ``ceil(factor * k)``, at least k
+    (a factor that is a float rounding above an integer, 1.1 * 10, does not add a draw)."""
+    return max(k, math.ceil(factor * k - 1e-9))
 
 
 def _gram(x: Tensor) -> tuple[Tensor, Tensor]:
