@@ -5,6 +5,10 @@ Runs the roundabout with predictions every 0.5 s for every vehicle against a rea
 scenario and seed, SUMO with the recorder's ``LiveReader`` alone (the ceiling the co-simulation can reach).
 
     python benchmarks/cosim_speed.py --duration 300 --models cvm -k 20
+    python benchmarks/cosim_speed.py --models wagdat --service-url URL --sample-select iid,kmeans --rounds 2
+
+``--sample-select iid,kmeans`` runs the co-simulation once per value (``--rounds`` times, alternating) against the
+same service and prints the real-time factors side by side.
 
 Target: a real-time factor of at least 20.
 """
@@ -48,11 +52,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--service-url", default=None, help="an already running service (default: start one)")
     p.add_argument("--pipeline", type=int, default=CosimConfig.pipeline, help="requests on the wire at once (0: sync)")
+    p.add_argument(
+        "--sample-select",
+        default="",
+        help="iid, kmeans or both (iid,kmeans: run after run against the same service, side by side; default: "
+        "each model's own)",
+    )
+    p.add_argument("--rounds", type=int, default=1, help="runs of each --sample-select value, alternating")
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+    selects: list[str | None] = [v.strip() for v in args.sample_select.split(",") if v.strip()] or [None]
 
-    def run(url: str) -> dict:
+    def run(url: str, select: str | None) -> dict:
         config = CosimConfig(
             source=NetworkSource(scenario=args.scenario),
             service_url=url,
@@ -64,20 +76,37 @@ def main(argv: list[str] | None = None) -> int:
             period_s=args.period,
             snapshots=0,
             pipeline=args.pipeline,
+            sample_select=select,
             progress=False,
         )
         return run_cosim(config).to_json()
 
+    def run_all(url: str) -> list[tuple[str | None, dict]]:
+        return [(select, run(url, select)) for _ in range(args.rounds) for select in selects]
+
     if args.service_url:
-        res = run(args.service_url)
+        runs = run_all(args.service_url)
     else:
         with tempfile.TemporaryDirectory() as tmp:
             (Path(tmp) / "models").mkdir()
             with serve(Path(tmp) / "models", Path(tmp) / "service.log") as url:
-                res = run(url)
+                runs = run_all(url)
+    sim_s = runs[0][1]["timing"]["simulated_s"]
+    bare = bare_sumo(args.scenario, args.seed, sim_s, round(args.period / 0.1), 0.1)
+    figures = [report(args, res, select, bare) for select, res in runs]
+    if len(runs) > 1:
+        side = ", ".join(f"{f['sample_select']} {f['rtf']:.1f}x" for f in figures)
+        print(f"real-time factors side by side (run order): {side}")
+    if args.json:
+        args.json.write_text(json.dumps(figures if len(figures) > 1 else figures[0]))
+    return 0 if all(f["rtf"] >= TARGET_RTF for f in figures) else 1
+
+
+def report(args: argparse.Namespace, res: dict, select: str | None, bare: float) -> dict:
+    """Print one run's real-time factor and where its time went; return the figures."""
     t = res["timing"]
     sim_s, wall = t["simulated_s"], t["per_seed_wall_s"]
-    bare = bare_sumo(args.scenario, args.seed, sim_s, round(args.period / 0.1), 0.1)
+    used = {m: d.get("sample_select") for m, d in res["models"].items()}
     requests = sum(m["counts"].get("requests", 0) for m in res["per_model"].values())
     predicted = sum(m["counts"].get("requested", 0) for m in res["per_model"].values())
     encode = sum(m["timing"].get("encode_s", 0.0) for m in res["per_model"].values())
@@ -100,7 +129,8 @@ def main(argv: list[str] | None = None) -> int:
     rtf = sim_s / wall
     print(
         f"co-simulation speed: {args.scenario}, models {args.models}, K={args.num_samples}, period {args.period} s, "
-        f"pipeline {args.pipeline}"
+        f"pipeline {args.pipeline}, sample selection "
+        + (", ".join(f"{m} {v}" for m, v in used.items() if v) or "none offered")
     )
     print(f"  simulated {sim_s:.0f} s in {wall:.1f} s wall: real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}x)")
     print(f"  bare SUMO + LiveReader on the same run: {sim_s / bare:.0f}x real time ({bare:.2f} s)")
@@ -116,9 +146,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  requests on the wire ({where}):")
     for name, sec in wire.items():
         print(f"  {name:<36}{sec:>9.2f}")
-    if args.json:
-        args.json.write_text(json.dumps({"rtf": rtf, "bare_sumo_rtf": sim_s / bare, "timing": t, "parts": parts}))
-    return 0 if rtf >= TARGET_RTF else 1
+    return {
+        "sample_select": select,
+        "used": used,
+        "rtf": rtf,
+        "bare_sumo_rtf": sim_s / bare,
+        "timing": t,
+        "parts": parts,
+    }
 
 
 if __name__ == "__main__":

@@ -57,11 +57,12 @@ class _Job:
     num_samples: int
     horizon_steps: int
     seed: int | None
+    sample_select: str | None
     future: asyncio.Future[SceneResults]
 
     @property
-    def key(self) -> tuple[str, int, int]:
-        return (self.model.name, self.num_samples, self.horizon_steps)
+    def key(self) -> tuple[str, int, int, str | None]:
+        return (self.model.name, self.num_samples, self.horizon_steps, self.sample_select)
 
 
 class DynamicBatcher:
@@ -116,15 +117,22 @@ class DynamicBatcher:
             self._task = asyncio.get_running_loop().create_task(self._loop(), name="wagdat-batcher")
 
     async def submit(
-        self, model: ServedModel, scenes: list[SceneInput], num_samples: int, horizon_steps: int, seed: int | None
+        self,
+        model: ServedModel,
+        scenes: list[SceneInput],
+        num_samples: int,
+        horizon_steps: int,
+        seed: int | None,
+        sample_select: str | None = None,
     ) -> SceneResults:
-        """Queue a prediction and wait for its result (one dict per scene, in order)."""
+        """Queue a prediction and wait for its result (one dict per scene, in order); ``sample_select`` as
+        ``ServedModel.predict_scenes`` takes it (jobs merge only with the same one)."""
         if self._closed or self._task is None:
             raise BatcherClosed("the service is shutting down")
         if len(self._pending) >= self._max_queue:
             raise QueueFull(f"{len(self._pending)} requests are waiting for the model")
         future: asyncio.Future[SceneResults] = asyncio.get_running_loop().create_future()
-        self._pending.append(_Job(model, scenes, num_samples, horizon_steps, seed, future))
+        self._pending.append(_Job(model, scenes, num_samples, horizon_steps, seed, sample_select, future))
         self._idle.clear()
         self._metrics.queue_depth.set(len(self._pending))
         self._wakeup.set()
@@ -201,7 +209,9 @@ class DynamicBatcher:
         start = time.perf_counter()
         try:
             seeds = [(job.seed, len(job.scenes)) for job in group]
-            merged = first.model.predict_scenes(scenes, first.num_samples, first.horizon_steps, seeds)
+            merged = first.model.predict_scenes(
+                scenes, first.num_samples, first.horizon_steps, seeds, first.sample_select
+            )
         except Exception as exc:
             if len(group) == 1:
                 return [exc]

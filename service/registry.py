@@ -15,12 +15,13 @@ import logging
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import torch
 
 from service.convert import ConvertedScenes, samples_to_scenes, scenes_to_batch, warmup_scene
 from service.schemas import SceneInput
+from wagdat.config import SAMPLE_SELECTS, SampleSelect
 from wagdat.errors import UserError
 from wagdat.predictor import Predictor, PredictorInfo, Randomness
 
@@ -56,17 +57,27 @@ class ServedModel:
     def info(self) -> PredictorInfo:
         return self.predictor.info
 
+    @property
+    def sample_select(self) -> SampleSelect | None:
+        """How the predictor picks its K samples by default (``"iid"``, ``"kmeans"``), ``None`` when it offers
+        no choice (the baselines); a request's ``sample_select`` may override it only where it is not ``None``."""
+        value = getattr(self.predictor, "sample_select", None)
+        return cast("SampleSelect", value) if value in SAMPLE_SELECTS else None
+
     def predict_scenes(
         self,
         scenes: list[SceneInput],
         num_samples: int,
         horizon_steps: int,
         seeds: Sequence[tuple[int | None, int]] | None = None,
+        sample_select: str | None = None,
     ) -> list[dict[str, Any]]:
         """Run the predictor on request scenes (blocking: call it from the inference thread).
 
         Args:
             scenes: the scenes of one request or of several merged ones, in order.
+            sample_select: overrides the predictor's ``sample_select`` (``None``: its own; only for a model
+                whose ``sample_select`` is not ``None``).
             seeds: ``(seed, number of scenes)`` per request, in the same order; a seeded request's scenes draw
                 their samples one scene after the other from one generator seeded with it, so its samples are
                 the same whether it runs alone or merged with others (to float rounding), and unseeded ones
@@ -88,9 +99,14 @@ class ServedModel:
             for seed, n in seeds:
                 per_scene.extend([torch.Generator().manual_seed(seed) if seed is not None else None] * n)
             generator = per_scene
+        options: dict[str, Any] = {}
+        if sample_select is not None:
+            if self.sample_select is None:
+                raise ValueError(f"model {self.name!r} has no sample selection to override")
+            options["sample_select"] = sample_select
         with torch.inference_mode():
             samples = self.predictor.predict(
-                converted.batch, num_samples, horizon_steps=horizon_steps, generator=generator
+                converted.batch, num_samples, horizon_steps=horizon_steps, generator=generator, **options
             )
         out = samples_to_scenes(samples, scenes, converted)
         if out is None:

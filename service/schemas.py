@@ -117,6 +117,15 @@ class PredictRequest(BaseModel):
     seed: int | None = Field(
         None, ge=0, le=2**63 - 1, description="the same request with the same seed gives the same samples"
     )
+    sample_select: Literal["iid", "kmeans"] | None = Field(
+        None,
+        description=(
+            "how a model that offers the choice (its /v1/models 'sample_select' is not null) picks its K samples: "
+            "'iid' (K independent prior draws, the faster) or 'kmeans' (the K-means medoids of about twice as "
+            "many draws: samples that cover the distribution, about twice the forward pass); absent: the model's "
+            "own setting"
+        ),
+    )
     samples_encoding: Literal["list", "base64"] = Field(
         "list",
         description=(
@@ -157,6 +166,7 @@ PREDICT_RESPONSE_EXAMPLE: JsonDict = {
     "dt": 0.5,
     "horizon_steps": 2,
     "num_samples": 1,
+    "sample_select": "kmeans",
     "scenes": [
         {
             "scene_id": "roundabout-t120",
@@ -177,6 +187,9 @@ class PredictResponse(BaseModel):
     dt: float = Field(description="seconds between predicted points")
     horizon_steps: int
     num_samples: int
+    sample_select: Literal["iid", "kmeans"] | None = Field(
+        None, description="how the samples were picked; null for a model without the choice"
+    )
     scenes: list[ScenePrediction]
 
 
@@ -199,6 +212,9 @@ class ModelDescription(BaseModel):
     horizon_steps: int
     uses_context: bool
     context_maps: list[str] = Field(description="networks whose context map it holds")
+    sample_select: Literal["iid", "kmeans"] | None = Field(
+        None, description="how it picks its K samples unless a request says otherwise; null: no choice (baselines)"
+    )
     default: bool
     limits: Limits
 
@@ -216,6 +232,7 @@ MODELS_EXAMPLE: JsonDict = {
             "horizon_steps": 10,
             "uses_context": True,
             "context_maps": ["roundabout"],
+            "sample_select": "kmeans",
             "default": True,
             "limits": {
                 "max_scenes": 256,

@@ -150,6 +150,9 @@ class CosimConfig:
             service's queue and share one forward pass (seeded requests merge). On 2 cores with the service beside
             it, the roundabout every 0.5 s ran at 21.4x / 23.3x real time with 2, 25.8x / 25.5x with 3 and 24.0x /
             24.4x with 4 (``benchmarks/cosim_speed.py``, two rounds side by side).
+        sample_select: ``"iid"`` or ``"kmeans"``: asked of every queried model that offers the choice (its
+            ``/v1/models`` ``sample_select`` is not null; the others are queried as usual); ``None``: each model's
+            own. I.i.d. samples cost about half the forward pass of the K-means selection (the shipped model's).
         progress: show a tqdm progress bar.
     """
 
@@ -172,6 +175,7 @@ class CosimConfig:
     backoff_s: float = 0.2
     api_token: str | None = None
     pipeline: int = 3
+    sample_select: str | None = None
     progress: bool = True
 
     def __post_init__(self) -> None:
@@ -197,6 +201,8 @@ class CosimConfig:
             raise ValueError(f"min_history_points must be >= {MIN_HISTORY_POINTS}, got {self.min_history_points}")
         if not 0 <= self.pipeline <= 8:
             raise UserError(f"--pipeline: must be in 0..8, got {self.pipeline}")
+        if self.sample_select not in (None, "iid", "kmeans"):
+            raise UserError(f"--sample-select: must be iid or kmeans, got {self.sample_select!r}")
         if self.snapshots < 0 or self.retries < 0 or self.backoff_s < 0:
             raise ValueError("snapshots, retries and backoff_s must be >= 0")
         if self.connect_timeout_s <= 0 or self.read_timeout_s <= 0:
@@ -262,6 +268,8 @@ class ModelSpec:
         history_steps: the most history points it reads.
         horizon_steps: the longest horizon it predicts, in steps.
         max_scenes, max_agents, max_samples: the request limits that apply to it.
+        sample_select: how it picks its samples by default; ``None``: it offers no choice (or the service is
+            older than the field).
     """
 
     name: str
@@ -273,6 +281,7 @@ class ModelSpec:
     max_scenes: int = CONTRACT_MAX_SCENES
     max_agents: int = CONTRACT_MAX_AGENTS
     max_samples: int = CONTRACT_MAX_SAMPLES
+    sample_select: str | None = None
 
     def __post_init__(self) -> None:
         if self.dt <= 0 or self.history_steps < 1 or self.horizon_steps < 1:
@@ -310,8 +319,27 @@ def parse_models(body: Any) -> dict[str, ModelSpec]:
             max_scenes=_limit(lim, "max_scenes", "scenes", default=CONTRACT_MAX_SCENES),
             max_agents=_limit(lim, "max_agents", "max_agents_per_scene", "agents", default=CONTRACT_MAX_AGENTS),
             max_samples=_limit(lim, "max_samples", "max_num_samples", "num_samples", default=CONTRACT_MAX_SAMPLES),
+            sample_select=str(e["sample_select"]) if e.get("sample_select") is not None else None,
         )
     return out
+
+
+def predict_payload(
+    spec: ModelSpec, k: int, horizon: int, seed: int, scenes: list[dict[str, Any]], sample_select: str | None
+) -> dict[str, Any]:
+    """One ``POST /predict`` body; ``sample_select`` goes only to a model that offers the choice."""
+    payload: dict[str, Any] = {
+        "model": spec.name,
+        "num_samples": k,
+        "horizon_steps": horizon,
+        "seed": seed,
+        # One float32 string per scene: ~4x less to send and ~10x faster to decode than nested lists.
+        "samples_encoding": "base64",
+        "scenes": scenes,
+    }
+    if sample_select is not None and spec.sample_select is not None:
+        payload["sample_select"] = sample_select
+    return payload
 
 
 @dataclass
@@ -1270,15 +1298,9 @@ class CoSimulation:
         fetched = _Fetched()
         for r0 in range(0, len(scenes), spec.max_scenes):
             part = scenes[r0 : r0 + spec.max_scenes]
-            payload = {
-                "model": model,
-                "num_samples": k,
-                "horizon_steps": horizon,
-                "seed": self.seed * 1_000_003 + step,
-                # One float32 string per scene: ~4x less to send and ~10x faster to decode than nested lists.
-                "samples_encoding": "base64",
-                "scenes": [sc for _, sc in part],
-            }
+            payload = predict_payload(
+                spec, k, horizon, self.seed * 1_000_003 + step, [sc for _, sc in part], self.config.sample_select
+            )
             fetched.requests += 1
             try:
                 body, timing = self.client.predict(payload, retries=retries)
@@ -1478,7 +1500,10 @@ class CosimResult:
             "network": self.config.source.name,
             "network_known": self.config.source.known,
             "seeds": [s.seed for s in self.seeds],
-            "models": {m: {"version": s.version, "dt": s.dt} for m, s in self.specs.items()},
+            "models": {
+                m: {"version": s.version, "dt": s.dt, "sample_select": used_selection(self.config, s)}
+                for m, s in self.specs.items()
+            },
             "num_samples": self.config.num_samples,
             "period_s": self.period_s,
             "horizons_s": list(self.config.horizons_s),
@@ -1514,6 +1539,13 @@ class CosimResult:
         }
 
 
+def used_selection(config: CosimConfig, spec: ModelSpec) -> str | None:
+    """The sample selection a model's answers use in this run (``None``: it offers no choice)."""
+    if spec.sample_select is None:
+        return None
+    return config.sample_select or spec.sample_select
+
+
 def run_cosim(config: CosimConfig, seeds: Sequence[int] | None = None, jobs: int = 1) -> CosimResult:
     """Run the co-simulation for every seed (``jobs`` processes at a time) and merge the results.
 
@@ -1535,6 +1567,8 @@ def run_cosim(config: CosimConfig, seeds: Sequence[int] | None = None, jobs: int
         for m, s in specs.items():
             if config.num_samples > s.max_samples:
                 log.warning("model %s takes at most K=%d: asking for that", m, s.max_samples)
+        if config.sample_select is not None and all(s.sample_select is None for s in specs.values()):
+            log.warning("--sample-select %s: no queried model offers a sample selection", config.sample_select)
         results: list[SeedResult] = []
         if jobs == 1 or len(seeds) == 1:
             for i, seed in enumerate(seeds):

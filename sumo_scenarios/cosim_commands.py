@@ -42,6 +42,11 @@ def cosim(
     pipeline: int = typer.Option(
         3, "--pipeline", help="requests on the wire at once while SUMO simulates on (0: send and wait)"
     ),
+    sample_select: str | None = typer.Option(
+        None,
+        "--sample-select",
+        help="iid or kmeans, for the models that offer the choice (default: each model's own; iid is faster)",
+    ),
     out: Path = typer.Option(Path("runs/cosim"), "--out", help="output folder"),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="show a progress bar"),
 ) -> None:
@@ -69,6 +74,7 @@ def cosim(
         read_timeout_s=timeout,
         api_token=api_token,
         pipeline=pipeline,
+        sample_select=sample_select,
         progress=progress,
     )
     if scenario is not None:

@@ -42,6 +42,12 @@ def _fmt(x: float | None, digits: int = 2) -> str:
     return "-" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
 
 
+def _model_header(name: str, model: dict[str, Any]) -> str:
+    """``wagdat (63abbf46beb9, kmeans)``: the name, version and, where the model offers one, sample selection."""
+    select = model.get("sample_select")
+    return f"{name} ({model['version'][:12]}{', ' + select if select else ''})"
+
+
 def format_table(results: dict[str, Any]) -> str:
     """``table.md``'s text from ``results.json``'s content: minADE/minFDE per horizon and model, then counts."""
     models = list(results["per_model"])
@@ -52,7 +58,7 @@ def format_table(results: dict[str, Any]) -> str:
         f"Seeds {', '.join(map(str, results['seeds']))}; predictions every {results['period_s']:g} s for every "
         f"vehicle; K = {k}; only predictions whose vehicle stayed on the network for the whole horizon.",
         "",
-        "| Horizon | " + " | ".join(f"{m} ({results['models'][m]['version'][:12]})" for m in models) + " |",
+        "| Horizon | " + " | ".join(_model_header(m, results["models"][m]) for m in models) + " |",
         "|---" * (len(models) + 1) + "|",
     ]
     for h in results["horizons_s"]:

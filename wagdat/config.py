@@ -27,6 +27,9 @@ from typing import Any, Literal
 from wagdat.errors import UserError
 
 Variant = Literal["T", "T+C", "T+C-noatt", "T+C+K"]
+# How predict turns prior draws into its K samples (LatentConfig.sample_select).
+SampleSelect = Literal["iid", "kmeans"]
+SAMPLE_SELECTS: tuple[SampleSelect, ...] = ("iid", "kmeans")
 VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K")
 
 
@@ -175,7 +178,7 @@ class LatentConfig:
     point_head: bool = False
     mmd_kernel: Literal["rbf", "imq"] = "imq"
     mmd_bandwidth: float = 1.0
-    sample_select: Literal["iid", "kmeans"] = "iid"
+    sample_select: SampleSelect = "iid"
     sample_candidates: float = 2.0
 
     def __post_init__(self) -> None:
@@ -190,7 +193,7 @@ class LatentConfig:
             raise ValueError(f"latent.point_head needs latent.prior = 'modes' (got {self.prior!r})")
         _choice("latent.mmd_kernel", self.mmd_kernel, ("rbf", "imq"))
         _positive("latent.mmd_bandwidth", self.mmd_bandwidth)
-        _choice("latent.sample_select", self.sample_select, ("iid", "kmeans"))
+        _choice("latent.sample_select", self.sample_select, SAMPLE_SELECTS)
         if isinstance(self.sample_candidates, bool) or not isinstance(self.sample_candidates, int | float):
             raise ValueError(f"latent.sample_candidates must be a number, got {self.sample_candidates!r}")
         if not 1.0 <= self.sample_candidates <= 4.0:

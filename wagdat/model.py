@@ -29,7 +29,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from wagdat import metrics
-from wagdat.config import ModelConfig
+from wagdat.config import SAMPLE_SELECTS, ModelConfig, SampleSelect
 from wagdat.data.batch import SceneBatch
 from wagdat.dynamics import BicycleState, initial_steering, wrap_angle
 from wagdat.layout import HEADING, POSE_DIM, SPEED, XY
@@ -343,8 +343,14 @@ class SocialWaGDAT(nn.Module):
         horizon_steps: int | None = None,
         generator: Randomness = None,
         mode: SampleMode = "sample",
+        sample_select: SampleSelect | None = None,
     ) -> Tensor:
         """Predict ``num_samples`` futures per agent (see ``wagdat.predictor.Predictor.predict``).
+
+        Args:
+            sample_select: overrides ``latent.sample_select`` for this call (``None``: the checkpoint's setting;
+                ``"kmeans"`` on an i.i.d. model uses its ``latent.sample_candidates``). The service's per-request
+                ``sample_select`` lands here.
 
         Returns:
             [B, N, K, T_f, 3] world poses (x, y, heading); padding agents hold zeros.
@@ -356,6 +362,8 @@ class SocialWaGDAT(nn.Module):
             raise ValueError(f"num_samples must be >= 1, got {num_samples}")
         if mode not in ("sample", "mean"):
             raise ValueError(f"mode must be 'sample' or 'mean', got {mode!r}")
+        if sample_select is not None and sample_select not in SAMPLE_SELECTS:
+            raise ValueError(f"sample_select must be one of {', '.join(SAMPLE_SELECTS)} or None, got {sample_select!r}")
         with torch.inference_mode():
             b, n = batch.agent_mask.shape
             inputs = self._history_inputs(batch)
@@ -381,7 +389,7 @@ class SocialWaGDAT(nn.Module):
                 local = self._point_prediction(v_h, means, speed0, delta0, axles, steps).expand(-1, num_samples, -1, -1)
                 return self._to_world(out, agent, local, origin, yaw)
             # latent.sample_select = "kmeans": draw S candidates, keep K representatives of them (below).
-            draws = num_samples if mode == "mean" else self.candidate_count(num_samples)
+            draws = num_samples if mode == "mean" else self.candidate_count(num_samples, sample_select)
             # Sample s draws from the s-th most likely mode (cycling when S > C); "mean" takes the likeliest
             # mode's mean for every sample (latent.point_head: its average of the modes, above). With one
             # component this is plain sampling from the Gaussian prior.
@@ -406,11 +414,17 @@ class SocialWaGDAT(nn.Module):
                     local = select_representatives(local, num_samples)  # [M, K, T, 3]
             return self._to_world(out, agent, local, origin, yaw)
 
-    def candidate_count(self, num_samples: int) -> int:
-        """The prior draws behind ``num_samples`` samples: ``num_samples`` for ``latent.sample_select = "iid"``,
-        ``ceil(latent.sample_candidates * num_samples)`` for ``"kmeans"``."""
+    @property
+    def sample_select(self) -> SampleSelect:
+        """``latent.sample_select``: how ``predict`` picks its samples unless told otherwise (the service lists it)."""
+        return self.config.latent.sample_select
+
+    def candidate_count(self, num_samples: int, sample_select: SampleSelect | None = None) -> int:
+        """The prior draws behind ``num_samples`` samples: ``num_samples`` for i.i.d. draws,
+        ``ceil(latent.sample_candidates * num_samples)`` for K-means selection (``sample_select``, default
+        ``latent.sample_select``)."""
         latent = self.config.latent
-        if latent.sample_select == "iid":
+        if (sample_select or latent.sample_select) == "iid":
             return num_samples
         return candidate_count(num_samples, latent.sample_candidates)
 

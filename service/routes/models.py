@@ -44,6 +44,7 @@ async def list_models(state: StateDep) -> ModelsResponse:
                 horizon_steps=info.horizon_steps,
                 uses_context=info.uses_context,
                 context_maps=sorted(model.context_maps) if model.patch_spec is not None else [],
+                sample_select=model.sample_select,
                 default=name == registry.default_model,
                 limits=limits,
             )

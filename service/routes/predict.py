@@ -76,12 +76,19 @@ async def predict(body: PredictRequest, state: StateDep) -> Response:
         known = ", ".join(sorted(registry.models))
         raise ApiError(422, ["body", "model"], f"unknown model {body.model!r} (served: {known})", "unknown_model")
     info = model.info
+    if body.sample_select is not None and model.sample_select is None:
+        raise ApiError(
+            422,
+            ["body", "sample_select"],
+            f"model {model.name!r} offers no sample selection (its /v1/models sample_select is null): omit the field",
+            "unsupported_option",
+        )
     _check_limits(body, state, info.horizon_steps)
     horizon = body.horizon_steps if body.horizon_steps is not None else info.horizon_steps
     num_samples = _num_samples(body, state)
     retry = {"Retry-After": str(state.settings.retry_after_s)}
     try:
-        scenes = await batcher.submit(model, body.scenes, num_samples, horizon, body.seed)
+        scenes = await batcher.submit(model, body.scenes, num_samples, horizon, body.seed, body.sample_select)
     except QueueFull as exc:
         state.metrics.rejected.labels(reason="queue_full").inc()
         raise ApiError(503, [], f"the service is at capacity ({exc}): retry later", "queue_full", retry) from None
@@ -102,6 +109,7 @@ async def predict(body: PredictRequest, state: StateDep) -> Response:
         "dt": info.dt,
         "horizon_steps": horizon,
         "num_samples": num_samples,
+        "sample_select": body.sample_select or model.sample_select,
         "scenes": scenes,
     }
     # Serialised here rather than through the response model: the samples are finite float64 arrays (checked in

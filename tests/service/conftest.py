@@ -23,17 +23,27 @@ from wagdat.predictor import PredictorInfo, Randomness, SampleMode, agent_normal
 class FakeCVM:
     """Constant velocity along the t0 heading, plus N(0, noise^2) on x and y per sample and step.
 
-    Records every batch it sees (``calls``), and can hold each forward pass on ``gate`` (an Event) to test queues.
+    Records every batch it sees (``calls``) and the ``sample_select`` of each pass (``selects``), and can hold each
+    forward pass on ``gate`` (an Event) to test queues. ``sample_select`` (default ``None``: the choice is not
+    offered) is the one it announces, as Social-WaGDAT does; it samples the same way whatever the call asks.
     """
 
     def __init__(
-        self, name: str = "fake", dt: float = 0.5, history_steps: int = 4, horizon_steps: int = 6, noise: float = 0.1
+        self,
+        name: str = "fake",
+        dt: float = 0.5,
+        history_steps: int = 4,
+        horizon_steps: int = 6,
+        noise: float = 0.1,
+        sample_select: str | None = None,
     ) -> None:
         self.info = PredictorInfo(
             name=name, kind="vehicle", dt=dt, history_steps=history_steps, horizon_steps=horizon_steps
         )
         self.noise = noise
+        self.sample_select = sample_select
         self.calls: list[SceneBatch] = []
+        self.selects: list[str | None] = []
         self.gate: threading.Event | None = None
         self.fail_if: Callable[[SceneBatch], bool] | None = None
 
@@ -45,8 +55,10 @@ class FakeCVM:
         horizon_steps: int | None = None,
         generator: Randomness = None,
         mode: SampleMode = "sample",
+        sample_select: str | None = None,
     ) -> Tensor:
         self.calls.append(batch)
+        self.selects.append(sample_select)
         if self.gate is not None:
             self.gate.wait(10)
         if self.fail_if is not None and self.fail_if(batch):

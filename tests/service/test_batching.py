@@ -24,6 +24,7 @@ async def _hold_first(c: httpx.AsyncClient, fake: FakeCVM) -> asyncio.Task[httpx
     """Start a request whose forward pass blocks on ``fake.gate`` until the test sets it."""
     fake.gate = threading.Event()
     fake.calls.clear()  # drop the warm-up pass
+    fake.selects.clear()
     first = asyncio.create_task(c.post("/predict", json=req(100.0)))
     for _ in range(500):
         if fake.calls:
@@ -68,6 +69,25 @@ async def test_seeded_requests_merge_and_keep_their_samples(tmp_path: Any) -> No
     assert [call.batch_size for call in fake.calls] == [1, 3]  # the three waiting requests: one pass
     assert out[0] == alone and out[1] == alone
     assert out[2] != alone  # the unseeded one (same history) merged with them drew its own samples
+
+
+async def test_requests_merge_only_with_the_same_sample_selection(tmp_path: Any) -> None:
+    fake = FakeCVM(sample_select="kmeans")
+    async with client_for(Settings(model_dir=tmp_path), make_registry(fake)) as c:
+        first = await _hold_first(c, fake)
+        selects = ["iid", None, "iid", "kmeans", None]
+        tasks = [
+            asyncio.create_task(c.post("/predict", json=req(float(i), **({"sample_select": s} if s else {}))))
+            for i, s in enumerate(selects)
+        ]
+        await _queued(c, len(selects))
+        fake.gate.set()  # type: ignore[union-attr]
+        out = [r.json() for r in await asyncio.gather(*tasks)]
+        await first
+    assert [o["sample_select"] for o in out] == ["iid", "kmeans", "iid", "kmeans", "kmeans"]
+    # One pass per selection asked (an absent one is the model's own: not merged with an explicit "kmeans").
+    passes = sorted(zip(fake.selects[1:], (call.batch_size for call in fake.calls[1:]), strict=True), key=str)
+    assert passes == sorted([("iid", 2), (None, 2), ("kmeans", 1)], key=str)
 
 
 async def test_batching_off_runs_each_request_alone(tmp_path: Any) -> None:

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import torch
 from hypothesis import HealthCheck, given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
@@ -94,6 +95,43 @@ async def test_model_selection_and_default(settings: Settings) -> None:
         assert r.json()["detail"][0]["loc"] == ["body", "horizon_steps"]
 
 
+def _wagdat(select: str) -> Any:
+    """A small untrained Social-WaGDAT (trajectories only) with a non-zero decoder head, served as "wagdat"."""
+    from wagdat.model import SocialWaGDAT
+
+    torch.manual_seed(0)
+    extra = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
+    model = SocialWaGDAT.from_config({"variant": "T", "latent": {"sample_select": select}}, extra).eval()
+    torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)
+    return model
+
+
+async def test_a_request_picks_the_sample_selection_of_a_model_that_offers_it(settings: Settings) -> None:
+    km, fake = _wagdat("kmeans"), FakeCVM()
+    scene = [[agent("a", STRAIGHT), agent("b", [[5.0, 3.0], [5.0, 2.0], [5.0, 1.0]])]]
+    async with client_for(settings, make_registry(km, fake)) as c:
+        listed = {m["name"]: m["sample_select"] for m in (await c.get("/v1/models")).json()["models"]}
+        assert listed == {"wagdat": "kmeans", "fake": None}
+        answers = {}
+        for select in (None, "kmeans", "iid"):
+            extra = {} if select is None else {"sample_select": select}
+            r = await c.post("/predict", json=body(scene, num_samples=4, seed=3, **extra))
+            assert r.status_code == 200, r.text
+            answers[select] = r.json()
+        assert (await c.post("/predict", json=body(scene, seed=3))).json()["model"] == "wagdat"
+        r = await c.post("/predict", json=body(scene, model="fake"))
+        assert r.status_code == 200 and r.json()["sample_select"] is None
+    assert [answers[s]["sample_select"] for s in (None, "kmeans", "iid")] == ["kmeans", "kmeans", "iid"]
+    samples = {s: np.array([a["samples"] for a in answers[s]["scenes"][0]["agents"]]) for s in answers}
+    np.testing.assert_array_equal(samples[None], samples["kmeans"])
+    assert not np.allclose(samples["iid"], samples["kmeans"])
+    # "iid" is the model's own i.i.d. sampling: the same samples as the same weights with latent.sample_select iid.
+    async with client_for(settings, make_registry(_wagdat("iid"))) as c:
+        plain = (await c.post("/predict", json=body(scene, num_samples=4, seed=3))).json()
+    assert plain["sample_select"] == "iid"
+    np.testing.assert_allclose(np.array([a["samples"] for a in plain["scenes"][0]["agents"]]), samples["iid"])
+
+
 def _nan_body() -> bytes:
     return json.dumps(body([[agent("a", [[0.0, math.nan], [1.0, 0.0]])]])).encode()  # json.dumps writes NaN
 
@@ -138,6 +176,8 @@ BAD: list[tuple[str, Any, list[Any]]] = [
     ("json array", [1, 2], ["body"]),
     ("negative seed", body([[agent("a", STRAIGHT)]], seed=-1), ["body", "seed"]),
     ("unknown encoding", body([[agent("a", STRAIGHT)]], samples_encoding="npy"), ["body", "samples_encoding"]),
+    ("unknown selection", body([[agent("a", STRAIGHT)]], sample_select="nms"), ["body", "sample_select"]),
+    ("selection on a baseline", body([[agent("a", STRAIGHT)]], sample_select="iid"), ["body", "sample_select"]),
 ]
 
 

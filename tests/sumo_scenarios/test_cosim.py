@@ -26,6 +26,7 @@ from sumo_scenarios.cosim import (
     CosimConfig,
     HorizonSums,
     ModelScores,
+    ModelSpec,
     NetworkSource,
     ServiceClient,
     ServiceRejected,
@@ -34,11 +35,13 @@ from sumo_scenarios.cosim import (
     VehicleSlots,
     parse_models,
     parse_seeds,
+    predict_payload,
     run_cosim,
     scene_samples,
     score_predictions,
     server_time_s,
     steps_of,
+    used_selection,
 )
 from sumo_scenarios.cosim_report import format_table, write_report
 from sumo_scenarios.demo import choose_models, free_port, serve
@@ -90,6 +93,8 @@ def test_config_validation() -> None:
     with pytest.raises(UserError, match="--service-url"):
         CosimConfig(source=src, service_url="localhost:8000")
     assert "api_token" not in CosimConfig(source=src, api_token="s3cret").settings()
+    with pytest.raises(UserError, match="--sample-select"):
+        CosimConfig(source=src, sample_select="nms")
 
 
 def test_parse_models_reads_limits_per_model() -> None:
@@ -110,6 +115,30 @@ def test_parse_models_reads_limits_per_model() -> None:
     spec = parse_models(body)["cvm"]
     assert (spec.dt, spec.history_steps, spec.horizon_steps) == (0.5, 4, 10)
     assert (spec.max_scenes, spec.max_agents, spec.max_samples) == (8, 16, 50)
+    assert spec.sample_select is None
+    body["models"].append({**body["models"][0], "name": "wagdat", "sample_select": "kmeans"})
+    assert parse_models(body)["wagdat"].sample_select == "kmeans"
+
+
+def test_the_sample_selection_is_asked_only_of_models_that_offer_it() -> None:
+    wagdat = ModelSpec("wagdat", "abc", "vehicle", 0.5, 4, 10, sample_select="kmeans")
+    cvm = ModelSpec("cvm", "builtin", "vehicle", 0.5, 4, 10)
+    scenes = [{"scene_id": "t=1.0", "agents": []}]
+    assert predict_payload(wagdat, 20, 10, 7, scenes, "iid")["sample_select"] == "iid"
+    assert "sample_select" not in predict_payload(wagdat, 20, 10, 7, scenes, None)
+    assert "sample_select" not in predict_payload(cvm, 20, 10, 7, scenes, "iid")
+    base = predict_payload(cvm, 20, 10, 7, scenes, None)
+    assert base == {
+        "model": "cvm",
+        "num_samples": 20,
+        "horizon_steps": 10,
+        "seed": 7,
+        "samples_encoding": "base64",
+        "scenes": scenes,
+    }
+    config = CosimConfig(source=NetworkSource(scenario="roundabout"), sample_select="iid")
+    assert (used_selection(config, wagdat), used_selection(config, cvm)) == ("iid", None)
+    assert used_selection(CosimConfig(source=NetworkSource(scenario="roundabout")), wagdat) == "kmeans"
 
 
 def test_choose_models_falls_back_to_builtins() -> None:

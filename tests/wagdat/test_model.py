@@ -508,6 +508,21 @@ def test_kmeans_selection_keeps_k_of_the_candidate_draws_and_leaves_the_mean_alo
             SocialWaGDAT.from_config({"latent": bad}, EXTRA)
 
 
+def test_a_call_may_override_the_sample_selection_either_way() -> None:
+    iid = _model()
+    km = _model(latent={"sample_select": "kmeans", "sample_candidates": 2.5})
+    batch = _batch()
+    assert (iid.sample_select, km.sample_select) == ("iid", "kmeans")
+    assert km.candidate_count(4, "iid") == 4 and iid.candidate_count(4, "kmeans") == 8  # iid's default 2.0
+    # The same weights and generator: the override gives what the other setting gives, sample for sample.
+    torch.testing.assert_close(_seeded(km, batch, k=4, sample_select="iid"), _seeded(iid, batch, k=4), atol=0, rtol=0)
+    as_km = _model(latent={"sample_select": "kmeans"})
+    torch.testing.assert_close(_seeded(iid, batch, k=4, sample_select="kmeans"), _seeded(as_km, batch, k=4))
+    assert not torch.equal(_seeded(iid, batch, k=4, sample_select="kmeans"), _seeded(iid, batch, k=4))
+    with pytest.raises(ValueError, match="sample_select"):
+        iid.predict(batch, 2, sample_select="nms")  # type: ignore[arg-type]
+
+
 def _cli(*argv: str) -> int:
     from wagdat.cli import main
 
