@@ -134,26 +134,34 @@ def save_model(path: str | os.PathLike, name: str, model: Any, meta: dict[str, A
 
 
 # The config keys that change how a trained Social-WaGDAT samples, not what it learned: safe to set afterwards.
-SAMPLING_KEYS = ("sample_select", "sample_candidates")
+SAMPLING_KEYS = ("sample_select", "sample_candidates", "sample_order")
 
 
 def set_sampling(
-    source: str | os.PathLike, target: str | os.PathLike, select: str, candidates: float | None = None
+    source: str | os.PathLike,
+    target: str | os.PathLike,
+    select: str | None = None,
+    candidates: float | None = None,
+    order: str | None = None,
 ) -> str:
-    """Write ``source``'s Social-WaGDAT to ``target`` with ``latent.sample_select`` (and ``sample_candidates``) set.
+    """Write ``source``'s Social-WaGDAT to ``target`` with ``latent.sample_select``, ``sample_candidates`` and
+    ``sample_order`` set (``None``: keep the stored value).
 
     The weights and everything else stay as trained; ``meta["sampling"]`` records the source's version and the
     setting. ``target`` may be ``source`` (written atomically). Returns the new content hash.
 
     Raises:
-        UserError: an unreadable checkpoint, one that is not Social-WaGDAT, or a bad value (named).
+        UserError: an unreadable checkpoint, one that is not Social-WaGDAT, nothing to set, or a bad value (named).
     """
+    if select is None and candidates is None and order is None:
+        raise UserError("nothing to set: give --select, --candidates or --order")
     payload, version = read_checkpoint(source)
     if payload["predictor"] != "wagdat":
         raise UserError(f"{source}: a {payload['predictor']!r} checkpoint; sample selection is Social-WaGDAT's")
-    latent = {**(payload["config"].get("latent") or {}), "sample_select": select}
-    if candidates is not None:
-        latent["sample_candidates"] = candidates
+    latent = dict(payload["config"].get("latent") or {})
+    for key, value in (("sample_select", select), ("sample_candidates", candidates), ("sample_order", order)):
+        if value is not None:
+            latent[key] = value
     config = {**payload["config"], "latent": latent}
     cls = model_class_or_error(source, "wagdat")
     try:  # the new config must build and take the weights, as load_predictor will

@@ -20,18 +20,28 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     def checkpoint_sampling(
         source: Path = typer.Argument(..., help="A trained Social-WaGDAT checkpoint."),
         out: Path = typer.Option(..., "--out", help="Where the re-configured checkpoint goes (may be SOURCE)."),
-        select: str = typer.Option(
-            "kmeans", "--select", help="iid (K independent prior draws) or kmeans (K-means medoids of more draws)."
+        select: str | None = typer.Option(
+            None,
+            "--select",
+            help="iid (K independent prior draws) or kmeans (K-means medoids of more draws); default: keep.",
         ),
         candidates: float | None = typer.Option(
             None, "--candidates", help="Prior draws per kept sample for kmeans (default: keep the stored value, 2)."
         ),
+        order: str | None = typer.Option(
+            None,
+            "--order",
+            help="draw (as drawn) or progress (each agent's samples by distance travelled, so the k-th samples of a "
+            "scene form one joint hypothesis); default: keep.",
+        ),
     ) -> None:
-        """Set latent.sample_select / sample_candidates of a trained model; the weights stay as trained."""
-        from wagdat.checkpoint import set_sampling
+        """Set latent.sample_select / sample_candidates / sample_order of a trained model; the weights stay."""
+        from wagdat.checkpoint import SAMPLING_KEYS, read_checkpoint, set_sampling
 
-        version = set_sampling(source, out, select, candidates)
-        typer.echo(f"wrote {out} (version {version}, sample_select {select!r}, from {source})")
+        version = set_sampling(source, out, select, candidates, order)
+        latent = read_checkpoint(out)[0]["config"].get("latent") or {}
+        setting = ", ".join(f"{k} {latent[k]!r}" for k in SAMPLING_KEYS if k in latent)
+        typer.echo(f"wrote {out} (version {version}, {setting}, from {source})")
 
     @peds.command("train")
     def pedestrians_train(

@@ -30,6 +30,9 @@ Variant = Literal["T", "T+C", "T+C-noatt", "T+C+K"]
 # How predict turns prior draws into its K samples (LatentConfig.sample_select).
 SampleSelect = Literal["iid", "kmeans"]
 SAMPLE_SELECTS: tuple[SampleSelect, ...] = ("iid", "kmeans")
+# Which sample of one agent goes with which of another (LatentConfig.sample_order).
+SampleOrder = Literal["draw", "progress"]
+SAMPLE_ORDERS: tuple[SampleOrder, ...] = ("draw", "progress")
 VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K")
 
 
@@ -168,6 +171,14 @@ class LatentConfig:
         sample_candidates: the candidates per kept sample for ``sample_select = "kmeans"``, 1 to 4 (1: i.i.d.;
             measured on validation, the gain levels off by 2-3, while the decoding cost grows linearly and the
             selection's memory with the square: S x S distances per agent).
+        sample_order: the order of each agent's K samples, which makes the scene's k-th samples one joint
+            hypothesis (inference only): ``"draw"`` (the paper's: as drawn, or as the selection keeps them; the
+            agents' samples are paired at random) or ``"progress"`` (our addition: by distance travelled over the
+            horizon, shortest first, so the k-th joint hypothesis has every agent at the same rank of its own
+            speed distribution: a follower's slow futures go with its leader's slow ones). Each agent's set of
+            samples is the same either way (minADE_K, KDE-NLL, feasibility unchanged); what changes is how often
+            the k-th samples of two agents collide: on 96 validation scenes per network, cross-collision fell
+            from 0.0155 / 0.0074 / 0.0032 to 0.0119 / 0.0055 / 0.0024 (RA / UI / HR, README).
     """
 
     latent_dim: int = 32
@@ -180,6 +191,7 @@ class LatentConfig:
     mmd_bandwidth: float = 1.0
     sample_select: SampleSelect = "iid"
     sample_candidates: float = 2.0
+    sample_order: SampleOrder = "draw"
 
     def __post_init__(self) -> None:
         for name in ("latent_dim", "encoder_hidden", "encoder_layers", "prior_modes"):
@@ -198,6 +210,7 @@ class LatentConfig:
             raise ValueError(f"latent.sample_candidates must be a number, got {self.sample_candidates!r}")
         if not 1.0 <= self.sample_candidates <= 4.0:
             raise ValueError(f"latent.sample_candidates must be in [1, 4], got {self.sample_candidates!r}")
+        _choice("latent.sample_order", self.sample_order, SAMPLE_ORDERS)
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,7 @@ from wagdat.nn.features import FeatureExtractor, mlp, rotate
 from wagdat.nn.gdat import GDATEncoder
 from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals
 from wagdat.registry import register_model
-from wagdat.selection import candidate_count, select_representatives
+from wagdat.selection import candidate_count, order_by_progress, select_representatives
 
 logger = logging.getLogger(__name__)
 
@@ -412,6 +412,8 @@ class SocialWaGDAT(nn.Module):
             if draws > num_samples:
                 with torch.profiler.record_function("select"):
                     local = select_representatives(local, num_samples)  # [M, K, T, 3]
+            if mode == "sample" and self.config.latent.sample_order == "progress":
+                local = order_by_progress(local)
             return self._to_world(out, agent, local, origin, yaw)
 
     @property

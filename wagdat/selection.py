@@ -25,6 +25,22 @@ KMEANS_ITERATIONS = 10
 TIE_BREAK = 1e-3
 
 
+def order_by_progress(poses: Tensor) -> Tensor:
+    """Sort each agent's samples by the distance they travel, shortest first (``latent.sample_order = "progress"``).
+
+    Args:
+        poses: [M, K, T, >= 2] trajectories in each agent's t0 frame (its present position at the origin).
+
+    Returns:
+        The same samples, reordered along K (a stable sort: equal distances keep their order).
+    """
+    xy = poses[..., :2]
+    steps = torch.cat([xy[..., :1, :], xy[..., 1:, :] - xy[..., :-1, :]], dim=-2)  # from the origin, then step by step
+    travelled = steps.norm(dim=-1).sum(-1)  # [M, K]
+    order = travelled.argsort(dim=-1, stable=True)
+    return poses.gather(1, order[..., None, None].expand_as(poses))
+
+
 def candidate_count(k: int, factor: float) -> int:
     """The draws behind ``k`` kept samples at ``factor`` candidates per kept sample: ``ceil(factor * k)``, at least k
     (a factor that is a float rounding above an integer, 1.1 * 10, does not add a draw)."""

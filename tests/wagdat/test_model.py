@@ -537,8 +537,9 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
     iid = _model()
     save_model(tmp_path / "iid.pt", "wagdat", iid)
     source_bytes = (tmp_path / "iid.pt").read_bytes()
-    assert _cli("checkpoint", "sampling", str(tmp_path / "iid.pt"), "--out", str(tmp_path / "km.pt")) == 0
-    assert "wrote" in capsys.readouterr().out
+    argv = ("checkpoint", "sampling", str(tmp_path / "iid.pt"), "--out", str(tmp_path / "km.pt"), "--select", "kmeans")
+    assert _cli(*argv) == 0
+    assert "sample_select 'kmeans'" in capsys.readouterr().out
     assert (tmp_path / "iid.pt").read_bytes() == source_bytes  # the source is left alone
     km = load_predictor(tmp_path / "km.pt")
     assert isinstance(km, SocialWaGDAT) and km.config.latent.sample_select == "kmeans" and km.candidate_count(3) == 6
@@ -550,6 +551,7 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
         "from_version": load_predictor(tmp_path / "iid.pt").info.version,
         "sample_select": "kmeans",
         "sample_candidates": 2.0,
+        "sample_order": "draw",
     }
     # Back to i.i.d. in place, with another factor kept in the config.
     args = ("checkpoint", "sampling", str(tmp_path / "km.pt"), "--out", str(tmp_path / "km.pt"))
@@ -564,12 +566,44 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
     for argv, message in (
         ((str(tmp_path / "iid.pt"), "--select", "nms"), "sample_select"),
         ((str(tmp_path / "iid.pt"), "--candidates", "0.5"), "sample_candidates"),
-        ((str(tmp_path / "other.pt"),), "'mm-mlp' checkpoint"),
-        ((str(tmp_path / "missing.pt"),), "checkpoint not found"),
+        ((str(tmp_path / "iid.pt"), "--order", "speed"), "sample_order"),
+        ((str(tmp_path / "iid.pt"),), "nothing to set"),
+        ((str(tmp_path / "other.pt"), "--select", "iid"), "'mm-mlp' checkpoint"),
+        ((str(tmp_path / "missing.pt"), "--select", "iid"), "checkpoint not found"),
     ):
         assert _cli("checkpoint", "sampling", *argv, "--out", str(tmp_path / "bad.pt")) == 2
         assert message in capsys.readouterr().err
     assert not (tmp_path / "bad.pt").exists()
+
+
+def test_progress_order_pairs_the_agents_samples_by_distance_and_keeps_each_set(tmp_path) -> None:
+    batch = _batch()
+    agent = batch.agent_mask.bool()
+    for select in ("iid", "kmeans"):
+        drawn = _model(latent={"sample_select": select})
+        ordered = _model(latent={"sample_select": select, "sample_order": "progress"})
+        a, b = _seeded(drawn, batch, k=5)[agent], _seeded(ordered, batch, k=5)[agent]  # [M, K, T, 3] world poses
+        assert not torch.equal(a, b)
+        # The same samples per agent, reordered: each of b's is one of a's, and none twice.
+        hits = (b.flatten(2)[:, :, None] == a.flatten(2)[:, None]).all(-1)  # [M, K, K]
+        assert bool((hits.sum(-1) == 1).all()) and bool((hits.sum(1) == 1).all())
+        # Non-decreasing distance travelled from the present position along K.
+        present = batch.history[:, :, -1, :2][agent]  # [M, 2]
+        xy = torch.cat([present[:, None, None].expand(-1, 5, 1, 2), b[..., :2]], dim=2)
+        travelled = (xy[:, :, 1:] - xy[:, :, :-1]).norm(dim=-1).sum(-1)  # [M, K]
+        assert bool((travelled[:, 1:] >= travelled[:, :-1] - 1e-4).all())
+        torch.testing.assert_close(ordered.predict(batch, 2, mode="mean"), drawn.predict(batch, 2, mode="mean"))
+    save_model(tmp_path / "iid.pt", "wagdat", _model())
+    assert (
+        _cli("checkpoint", "sampling", str(tmp_path / "iid.pt"), "--out", str(tmp_path / "p.pt"), "--order", "progress")
+        == 0
+    )
+    set_only_order = load_predictor(tmp_path / "p.pt")
+    assert isinstance(set_only_order, SocialWaGDAT)
+    assert (set_only_order.config.latent.sample_select, set_only_order.config.latent.sample_order) == (
+        "iid",
+        "progress",
+    )
 
 
 def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
