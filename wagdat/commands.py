@@ -36,11 +36,11 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         ),
     ) -> None:
         """Set latent.sample_select / sample_candidates / sample_order of a trained model; the weights stay."""
-        from wagdat.checkpoint import SAMPLING_KEYS, read_checkpoint, set_sampling
+        from wagdat.checkpoint import SAMPLING_KEYS, load_predictor, set_sampling
 
         version = set_sampling(source, out, select, candidates, order)
-        latent = read_checkpoint(out)[0]["config"].get("latent") or {}
-        setting = ", ".join(f"{k} {latent[k]!r}" for k in SAMPLING_KEYS if k in latent)
+        latent = load_predictor(out).config.latent  # type: ignore[attr-defined]
+        setting = ", ".join(f"{k} {getattr(latent, k)!r}" for k in SAMPLING_KEYS)
         typer.echo(f"wrote {out} (version {version}, {setting}, from {source})")
 
     @peds.command("train")
