@@ -21,7 +21,7 @@ import torch
 
 from service.convert import ConvertedScenes, samples_to_scenes, scenes_to_batch, warmup_scene
 from service.schemas import SceneInput
-from wagdat.config import SAMPLE_SELECTS, SampleSelect
+from wagdat.config import SAMPLE_ORDERS, SAMPLE_SELECTS, SampleOrder, SampleSelect
 from wagdat.errors import UserError
 from wagdat.predictor import Predictor, PredictorInfo, Randomness
 
@@ -63,6 +63,13 @@ class ServedModel:
         no choice (the baselines); a request's ``sample_select`` may override it only where it is not ``None``."""
         value = getattr(self.predictor, "sample_select", None)
         return cast("SampleSelect", value) if value in SAMPLE_SELECTS else None
+
+    @property
+    def sample_order(self) -> SampleOrder | None:
+        """How the predictor orders each agent's samples (``"draw"``, ``"progress"``), ``None`` when it does not
+        say (the baselines: MM-MLP's heads keep their own order)."""
+        value = getattr(self.predictor, "sample_order", None)
+        return cast("SampleOrder", value) if value in SAMPLE_ORDERS else None
 
     def predict_scenes(
         self,

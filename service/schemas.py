@@ -215,6 +215,14 @@ class ModelDescription(BaseModel):
     sample_select: Literal["iid", "kmeans"] | None = Field(
         None, description="how it picks its K samples unless a request says otherwise; null: no choice (baselines)"
     )
+    sample_order: Literal["draw", "progress"] | None = Field(
+        None,
+        description=(
+            "'progress': each agent's samples come sorted by the distance they travel, so the k-th samples of a "
+            "scene form one joint hypothesis (every agent at the same rank of its speed); 'draw': as drawn (the "
+            "agents' samples pair at random); null: the model's own order (baselines)"
+        ),
+    )
     default: bool
     limits: Limits
 
@@ -233,6 +241,7 @@ MODELS_EXAMPLE: JsonDict = {
             "uses_context": True,
             "context_maps": ["roundabout"],
             "sample_select": "kmeans",
+            "sample_order": "progress",
             "default": True,
             "limits": {
                 "max_scenes": 256,

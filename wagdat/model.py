@@ -29,7 +29,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from wagdat import metrics
-from wagdat.config import SAMPLE_SELECTS, ModelConfig, SampleSelect
+from wagdat.config import SAMPLE_SELECTS, ModelConfig, SampleOrder, SampleSelect
 from wagdat.data.batch import SceneBatch
 from wagdat.dynamics import BicycleState, initial_steering, wrap_angle
 from wagdat.layout import HEADING, POSE_DIM, SPEED, XY
@@ -420,6 +420,11 @@ class SocialWaGDAT(nn.Module):
     def sample_select(self) -> SampleSelect:
         """``latent.sample_select``: how ``predict`` picks its samples unless told otherwise (the service lists it)."""
         return self.config.latent.sample_select
+
+    @property
+    def sample_order(self) -> SampleOrder:
+        """``latent.sample_order``: whether a scene's k-th samples pair the agents by rank of progress."""
+        return self.config.latent.sample_order
 
     def candidate_count(self, num_samples: int, sample_select: SampleSelect | None = None) -> int:
         """The prior draws behind ``num_samples`` samples: ``num_samples`` for i.i.d. draws,

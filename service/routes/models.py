@@ -45,6 +45,7 @@ async def list_models(state: StateDep) -> ModelsResponse:
                 uses_context=info.uses_context,
                 context_maps=sorted(model.context_maps) if model.patch_spec is not None else [],
                 sample_select=model.sample_select,
+                sample_order=model.sample_order,
                 default=name == registry.default_model,
                 limits=limits,
             )

@@ -110,8 +110,9 @@ async def test_a_request_picks_the_sample_selection_of_a_model_that_offers_it(se
     km, fake = _wagdat("kmeans"), FakeCVM()
     scene = [[agent("a", STRAIGHT), agent("b", [[5.0, 3.0], [5.0, 2.0], [5.0, 1.0]])]]
     async with client_for(settings, make_registry(km, fake)) as c:
-        listed = {m["name"]: m["sample_select"] for m in (await c.get("/v1/models")).json()["models"]}
-        assert listed == {"wagdat": "kmeans", "fake": None}
+        models = (await c.get("/v1/models")).json()["models"]
+        listed = {m["name"]: (m["sample_select"], m["sample_order"]) for m in models}
+        assert listed == {"wagdat": ("kmeans", "draw"), "fake": (None, None)}
         answers = {}
         for select in (None, "kmeans", "iid"):
             extra = {} if select is None else {"sample_select": select}
