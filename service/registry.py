@@ -83,12 +83,12 @@ class ServedModel:
 
         Args:
             scenes: the scenes of one request or of several merged ones, in order.
-            sample_select: overrides the predictor's ``sample_select`` (``None``: its own; only for a model
-                whose ``sample_select`` is not ``None``).
             seeds: ``(seed, number of scenes)`` per request, in the same order; a seeded request's scenes draw
                 their samples one scene after the other from one generator seeded with it, so its samples are
                 the same whether it runs alone or merged with others (to float rounding), and unseeded ones
                 draw from torch's global generator (``None``: no request is seeded).
+            sample_select: overrides the predictor's ``sample_select`` (``None``: its own; only for a model
+                whose ``sample_select`` is not ``None``).
 
         Returns:
             One ``ScenePrediction``-shaped dict per scene, in order.

@@ -12,6 +12,9 @@ the points' inner products (``|x - c|^2 = x.x - 2 x.c + c.c``), and Lloyd's iter
 again. That keeps the selection to ~100 small tensor operations whatever S is (torch's per-operation overhead,
 not arithmetic, is the cost at these sizes), and float64 keeps the cancellation in the subtraction far below any
 distance that matters.
+
+``order_by_progress`` (``latent.sample_order = "progress"``) then sorts each agent's kept samples by the distance
+they travel, so that a scene's k-th samples pair the agents at the same rank of their speed distributions.
 """
 
 from __future__ import annotations
