@@ -62,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         totals = dict.fromkeys(columns, 0.0)
         pairs = 0
         generator = torch.Generator().manual_seed(args.seed)
+        shuffler = torch.Generator().manual_seed(args.seed + 1)  # its own: the draws stay those of a plain run
         start = time.perf_counter()
         for items in loader:
             batch = collate(items)
@@ -72,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
             b, n, k = samples.shape[:3]
             by_progress = order_by_progress(shifted.flatten(0, 1)).view_as(samples)
             by_progress = torch.cat([by_progress[..., :2] + present, by_progress[..., 2:]], dim=-1)
-            perm = torch.stack([torch.randperm(k, generator=generator) for _ in range(b * n)]).view(b, n, k)
+            perm = torch.stack([torch.randperm(k, generator=shuffler) for _ in range(b * n)]).view(b, n, k)
             shuffled = samples.gather(2, perm[..., None, None].expand_as(samples))
             for column, paired in zip(columns, (samples, by_progress, shuffled), strict=True):
                 inputs = _metric_inputs(batch, paired, data.dt, data.kind)

@@ -178,7 +178,7 @@ class LatentConfig:
             speed distribution: a follower's slow futures go with its leader's slow ones). Each agent's set of
             samples is the same either way (minADE_K, KDE-NLL, feasibility unchanged); what changes is how often
             the k-th samples of two agents collide: on 96 validation scenes per network, cross-collision fell
-            from 0.0155 / 0.0074 / 0.0032 to 0.0120 / 0.0055 / 0.0024 (RA / UI / HR, benchmarks/sample_order.py).
+            from 0.0155 / 0.0075 / 0.0032 to 0.0118 / 0.0056 / 0.0024 (RA / UI / HR, benchmarks/sample_order.py).
     """
 
     latent_dim: int = 32
