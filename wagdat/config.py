@@ -161,6 +161,11 @@ class LatentConfig:
             input and the trajectories it averages are detached, so it changes nothing else the model learns;
             without it, K = 1 is the likeliest mode's mean (measured on ETH/UCY: the mode weights put almost all
             weight on one mode, whose trajectory is no better than constant velocity).
+        point_latent: our addition: the single-sample prediction decodes the prior's (likeliest) mean plus an
+            offset, an MLP of the history encoding (its last layer zero-initialised, so it starts as the mean),
+            trained on that trajectory's ADE (``loss.point_weight``; its input and the prior's mean detached). It
+            stays a decoded trajectory, so the bicycle's feasibility holds for it. Train it alone on a trained
+            model with ``[train] train_only = ["point_latent"]`` and ``select = "ade_1"``.
         mmd_kernel: ``"rbf"`` or ``"imq"`` (inverse multiquadric, as in Wasserstein auto-encoders).
         mmd_bandwidth: kernel scale ``sigma^2`` per latent dimension (the kernel uses ``2 * dim * sigma^2``).
         sample_select: how ``predict`` turns prior draws into its K samples (inference only; training is the
@@ -187,6 +192,7 @@ class LatentConfig:
     prior: Literal["standard", "history", "modes"] = "history"
     prior_modes: int = 20
     point_head: bool = False
+    point_latent: bool = False
     mmd_kernel: Literal["rbf", "imq"] = "imq"
     mmd_bandwidth: float = 1.0
     sample_select: SampleSelect = "iid"
@@ -203,6 +209,10 @@ class LatentConfig:
             raise ValueError(f"latent.point_head must be true or false, got {self.point_head!r}")
         if self.point_head and self.prior != "modes":
             raise ValueError(f"latent.point_head needs latent.prior = 'modes' (got {self.prior!r})")
+        if not isinstance(self.point_latent, bool):
+            raise ValueError(f"latent.point_latent must be true or false, got {self.point_latent!r}")
+        if self.point_latent and (self.point_head or self.prior == "standard"):
+            raise ValueError("latent.point_latent needs a conditional prior and excludes latent.point_head")
         _choice("latent.mmd_kernel", self.mmd_kernel, ("rbf", "imq"))
         _positive("latent.mmd_bandwidth", self.mmd_bandwidth)
         _choice("latent.sample_select", self.sample_select, SAMPLE_SELECTS)
@@ -322,8 +332,8 @@ class LossConfig:
             that mode and the mode weights all follow the sample that explains the future best; without the
             variety term the minimum is used). Measured on ETH/UCY (README): ``"winner"`` collapses the modes
             (the winner's cross-entropy sits at log 20, validation minADE_20 0.29 against 0.23 after 2 epochs).
-        point_weight: weight of the point head's ADE (``latent.point_head`` only; its gradient reaches the head
-            alone).
+        point_weight: weight of the point head's ADE (``latent.point_head``; its gradient reaches the head alone)
+            or of the point latent's (``latent.point_latent``).
     """
 
     gamma: float = 1.0

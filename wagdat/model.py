@@ -181,6 +181,14 @@ class SocialWaGDAT(nn.Module):
                 dec.displacement_cv_residual,
                 dec.heading_min_step_m,
             )
+        # latent.point_latent: the single sample's offset from the prior's mean (reads v_h detached). Built last,
+        # so the other parts draw the same initial weights with or without it.
+        self.point_latent: nn.Module | None = None
+        if lat.point_latent:
+            self.point_latent = mlp(d_h, lat.encoder_hidden, lat.latent_dim, lat.encoder_layers, slope)
+            last = [m for m in self.point_latent.modules() if isinstance(m, nn.Linear)][-1]
+            nn.init.zeros_(last.weight)
+            nn.init.zeros_(last.bias)
 
     # ------------------------------------------------------------------ TrainableModel
     @classmethod
@@ -399,7 +407,7 @@ class SocialWaGDAT(nn.Module):
             index = comp[..., None].expand(m, draws, zdim)
             mean, logvar = means.gather(1, index), logvars.gather(1, index)  # [M, S, Z]
             if mode == "mean":
-                z = mean
+                z = mean if self.point_latent is None else mean + self.point_latent(v_h)[:, None]
             else:
                 per_scene = scene_generators(generator, b)
                 if per_scene is None:
@@ -532,6 +540,10 @@ class SocialWaGDAT(nn.Module):
             noise = torch.randn(m, k, zdim, dtype=means_p.dtype, device=means_p.device)
             z = torch.cat([z, reparameterize(means_p[:, comp], logvars_p[:, comp], noise)], dim=1)  # [M, 1+K, Z]
 
+        if self.point_latent is not None:  # the single sample: the likeliest mode's mean plus the learned offset
+            top = logits_p.argmax(-1)[:, None, None].expand(m, 1, zdim)
+            z_point = means_p.gather(1, top).detach() + self.point_latent(v_h.detach())[:, None]  # [M, 1, Z]
+            z = torch.cat([z, z_point], dim=1)
         ph = batch.history.new_zeros(())  # placeholder so every key exists
         speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
         local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, 1(+K), T_f, 3]
@@ -542,6 +554,8 @@ class SocialWaGDAT(nn.Module):
         l2 = (sq[:, 0] * m_f).sum() / valid_steps
         ade = (torch.sqrt(sq[:, 0] + 1e-12) * m_f).sum() / valid_steps
         mode_ce = ph
+        if self.point_latent is not None:
+            point_sq, sq, local = sq[:, -1], sq[:, :-1], local[:, :-1]
         if use_variety:
             err = sq[:, 1:] if cfg.loss.variety_distance == "squared" else torch.sqrt(sq[:, 1:] + 1e-12)
             per_sample = (err * m_f[:, None]).sum(-1) / m_f.sum(-1, keepdim=True)  # [M, K]
@@ -567,6 +581,8 @@ class SocialWaGDAT(nn.Module):
             averaged = _weighted_poses(candidates, weights / weights.sum(-1, keepdim=True))[:, 0]
             dist = torch.sqrt(((averaged[..., :2] - target) ** 2).sum(-1) + 1e-12)  # [M, T_f]
             point = (dist * m_f).sum() / valid_steps
+        if self.point_latent is not None:
+            point = (torch.sqrt(point_sq + 1e-12) * m_f).sum() / valid_steps
         w = cfg.loss
         loss = w.gamma * l2 + w.alpha * kl + w.beta * mmd_term + w.variety_weight * variety + w.mode_weight * mode_ce
         loss = loss + w.point_weight * point

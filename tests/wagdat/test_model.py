@@ -606,6 +606,34 @@ def test_progress_order_pairs_the_agents_samples_by_distance_and_keeps_each_set(
     )
 
 
+def test_point_latent_starts_at_the_prior_mean_and_trains_alone() -> None:
+    ref = _model()
+    model = _model(latent={"point_latent": True})
+    loaded = model.load_state_dict(ref.state_dict(), strict=False)
+    assert loaded.missing_keys and all(k.startswith("point_latent.") for k in loaded.missing_keys)
+    batch = _batch()
+    # Zero-initialised: the single sample is the prior mean's, and the samples do not use it.
+    torch.testing.assert_close(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
+    torch.testing.assert_close(_seeded(model, batch), _seeded(ref, batch))
+    model.train()
+    terms = model.training_loss(batch)
+    assert float(terms["point"].detach()) > 0
+    for name, p in model.named_parameters():
+        p.requires_grad_(name.startswith("point_latent."))  # what [train] train_only = ["point_latent"] does
+    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=1e-2)
+    first = float(model.training_loss(batch)["point"].detach())
+    for _ in range(30):
+        opt.zero_grad()
+        model.training_loss(batch)["point"].backward()
+        opt.step()
+    assert float(model.training_loss(batch)["point"].detach()) < first  # it learns the single sample's ADE
+    model.eval()
+    assert not torch.equal(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
+    torch.testing.assert_close(_seeded(model, batch), _seeded(ref, batch))  # the samples stay as they were
+    with pytest.raises(UserError, match="point_latent"):
+        SocialWaGDAT.from_config({"latent": {"point_latent": True, "prior": "standard"}}, EXTRA)
+
+
 def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
     path = tmp_path / "m.pt"
     save_model(path, "wagdat", SocialWaGDAT.from_config({"variant": "T"}, EXTRA))
