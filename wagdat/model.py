@@ -485,8 +485,9 @@ class SocialWaGDAT(nn.Module):
         between the batch's posterior and prior samples, ``variety`` the best-of-K_train error of prior samples
         (``loss.variety_distance``, plus ``loss.variety_final_weight`` times the last step's; 0 when disabled),
         ``mode_ce`` the cross-entropy of the mode weights against the winning sample's mode (mixture prior only,
-        else 0), ``point`` the ADE (m) of ``latent.point_head``'s average of the variety samples (else 0; added
-        with ``loss.point_weight``, its gradient reaches the head alone). ``ade`` (metres, posterior sample) is
+        else 0), ``point`` the ADE (m) of ``latent.point_head``'s average of the variety samples (its gradient
+        reaches the head alone) or of ``latent.point_latent``'s single sample (else 0; added with
+        ``loss.point_weight``). ``ade`` (metres, posterior sample) is
         for logging.
 
         Raises:
