@@ -24,7 +24,7 @@ import torch
 
 from wagdat import metrics
 from wagdat.checkpoint import load_predictor, read_checkpoint
-from wagdat.evaluate import NETWORK_LABELS, _metric_inputs, _scene_networks, checkpoint_data_settings
+from wagdat.evaluate import _metric_inputs, checkpoint_data_settings, network_subsets
 from wagdat.model import SocialWaGDAT
 from wagdat.selection import order_by_progress
 from wagdat.train import make_collator, make_torch_dataset, open_dataset
@@ -55,9 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{args.checkpoint}: {args.split} split, first {args.scenes} scenes per network, K = {args.num_samples}")
     print("| network | agent pairs x K | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))
-    nets = _scene_networks(split)
-    for net in sorted(set(nets), key=lambda n: (list(NETWORK_LABELS).index(n) if n in NETWORK_LABELS else 99, n)):
-        subset = split.subset([i for i, s in enumerate(nets) if s == net][: args.scenes])
+    for net, subset in network_subsets(split, args.scenes):
         loader = torch.utils.data.DataLoader(make_torch_dataset(subset), batch_size=args.batch_size, collate_fn=list)
         totals = dict.fromkeys(columns, 0.0)
         pairs = 0

@@ -23,7 +23,7 @@ import torch
 
 from wagdat import metrics
 from wagdat.checkpoint import load_predictor, read_checkpoint
-from wagdat.evaluate import NETWORK_LABELS, _metric_inputs, _scene_networks, checkpoint_data_settings
+from wagdat.evaluate import _metric_inputs, checkpoint_data_settings, network_subsets
 from wagdat.model import SocialWaGDAT
 from wagdat.selection import candidate_count, select_representatives
 from wagdat.train import make_collator, make_torch_dataset, open_dataset
@@ -48,8 +48,9 @@ def main(argv: list[str] | None = None) -> int:
     model = load_predictor(args.checkpoint)
     if not isinstance(model, SocialWaGDAT):
         raise SystemExit(f"{args.checkpoint}: not a Social-WaGDAT model")
-    # Draw i.i.d. here and select below, whatever the checkpoint's own setting.
-    latent = dataclasses.replace(model.config.latent, sample_select="iid")
+    # Draw i.i.d. here and select below, whatever the checkpoint's own setting; in the order drawn, so the first K
+    # draws are an i.i.d. sample (latent.sample_order = "progress" would sort all the draws by distance first).
+    latent = dataclasses.replace(model.config.latent, sample_select="iid", sample_order="draw")
     model.config = dataclasses.replace(model.config, latent=latent)
     payload, _ = read_checkpoint(args.checkpoint)
     settings = checkpoint_data_settings(payload)
@@ -61,10 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{args.checkpoint}: {args.split} split, first {args.scenes} scenes per network, K = {k}, {draws} draws")
     print("| network | agents | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))
-    nets = _scene_networks(split)
-    # The paper's order (RA, UI, HR) first, then any other network by name, as wagdat evaluate lists them.
-    for net in sorted(set(nets), key=lambda n: (list(NETWORK_LABELS).index(n) if n in NETWORK_LABELS else 99, n)):
-        subset = split.subset([i for i, s in enumerate(nets) if s == net][: args.scenes])
+    for net, subset in network_subsets(split, args.scenes):  # in the order wagdat evaluate lists them
         loader = torch.utils.data.DataLoader(make_torch_dataset(subset), batch_size=args.batch_size, collate_fn=list)
         sums = {c: torch.zeros(2, dtype=torch.float64) for c in columns}
         count = 0

@@ -23,7 +23,7 @@ import logging
 import math
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -130,6 +130,17 @@ def _scene_networks(split: Any) -> list[str]:
     return [split.source_of(i) for i in range(len(split))]
 
 
+def network_order(names: Iterable[str]) -> list[str]:
+    """The distinct networks of ``names``: the paper's order (RA, UI, HR) first, then any other by name."""
+    return sorted(set(names), key=lambda n: (list(NETWORK_LABELS).index(n) if n in NETWORK_LABELS else 99, n))
+
+
+def network_subsets(split: Any, per_network: int) -> list[tuple[str, Any]]:
+    """Each network of ``split`` (in ``network_order``) with the split of its first ``per_network`` scenes."""
+    nets = _scene_networks(split)
+    return [(n, split.subset([i for i, s in enumerate(nets) if s == n][:per_network])) for n in network_order(nets)]
+
+
 def checkpoint_data_settings(payload: Mapping[str, Any]) -> DataSettings:
     """The ``[data]`` settings (context patches) a checkpoint was trained with; defaults where it names none."""
     cfg = payload.get("meta", {}).get("config", {}).get("data", {})
@@ -225,8 +236,7 @@ def evaluate(
     device = resolve_device(settings.device, _single_process())
 
     scene_nets = _scene_networks(split)
-    # The paper's order (RA, UI, HR) first, then any other network by name.
-    networks = sorted(set(scene_nets), key=lambda n: (list(NETWORK_LABELS).index(n) if n in NETWORK_LABELS else 99, n))
+    networks = network_order(scene_nets)
     if settings.network is not None:
         if settings.network not in networks:
             raise UserError(

@@ -11,7 +11,7 @@ import pytest
 
 from tests.wagdat.test_train import make_dataset, run_cli, write_config
 from wagdat.errors import UserError
-from wagdat.evaluate import EvalSettings, evaluate, format_table, horizons_for, network_label
+from wagdat.evaluate import EvalSettings, evaluate, format_table, horizons_for, network_label, network_order
 from wagdat.train import TrainConfig, train
 
 
@@ -116,3 +116,8 @@ def test_evaluate_bad_inputs(trained: tuple[Path, Path], tmp_path: Path) -> None
     assert not (tmp_path / "o").exists()
     with pytest.raises(ValueError, match="-k"):
         EvalSettings(k=1)
+
+
+def test_networks_come_in_the_papers_order_then_by_name() -> None:
+    names = ["town", "highway_ramp", "roundabout", "alpha", "intersection", "roundabout"]
+    assert network_order(names) == ["roundabout", "intersection", "highway_ramp", "alpha", "town"]
