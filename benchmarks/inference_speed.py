@@ -93,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         for label, ms in rows:
             print(f"  forward pass, {label + ':':<25}{ms:6.1f} ms per scene (best of {args.repeats})")
+        print(f"  prior noise of both: {own.latent.sample_noise} (latent.sample_noise)")
         print(f"  ratio {default_ms / reference_ms:.2f}x")
         return 0
     print(f"  forward pass, rollout on torch tensors: {reference_ms:6.1f} ms per scene (best of {args.repeats})")

@@ -1,15 +1,17 @@
-"""Best-of-K with i.i.d. prior draws against K-means selection from more candidates (``latent.sample_select``).
+"""Best-of-K under each way of sampling: prior noise (random or Sobol') x K-means candidates per kept sample.
 
 Usage::
 
     python benchmarks/sample_selection.py [--checkpoint models/wagdat.pt] [--dataset data/sumo] [--split val]
-        [--scenes 96] [--factors 1.5,2,3]
+        [--scenes 96] [--noise random,sobol] [--factors 1,1.25,1.6,2] [--seeds 3]
 
-For the first ``--scenes`` scenes of each network of the split, draws ``max(factors) * K`` prior samples per
-agent once (one seeded generator), and scores minADE_K / minFDE_K at the full horizon for: the first K draws
-(i.i.d., the paper's sampling) and, per factor f, the K-means medoids of the first ``ceil(f * K)`` draws (what
-``predict`` returns with ``sample_select = "kmeans"`` and ``sample_candidates = f``). All columns share the same
-draws, so their differences are the selection's alone. Pick the factor on the validation split, report on test.
+For the first ``--scenes`` scenes of each network of the split, runs ``predict`` once per column and seed with
+``latent.sample_noise`` set to the column's noise and, for a factor f > 1, ``sample_select = "kmeans"`` with
+``sample_candidates = f`` (f = 1: K i.i.d. prior draws, the paper's sampling), and prints minADE_K / minFDE_K at
+the full horizon, averaged over ``--seeds`` generator seeds (the same seeds for every column), and below the table
+each column's seed-to-seed range of minADE (the noise floor to read the differences against). Every column is what
+``predict`` returns with that setting (the checkpoint's ``sample_order`` is kept: it does not change an agent's
+set of samples). Pick the setting on the validation split, report on test.
 """
 
 from __future__ import annotations
@@ -23,9 +25,9 @@ import torch
 
 from wagdat import metrics
 from wagdat.checkpoint import load_predictor, read_checkpoint
+from wagdat.config import SAMPLE_NOISES
 from wagdat.evaluate import _metric_inputs, checkpoint_data_settings, network_subsets
 from wagdat.model import SocialWaGDAT
-from wagdat.selection import candidate_count, select_representatives
 from wagdat.train import make_collator, make_torch_dataset, open_dataset
 
 
@@ -35,56 +37,80 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dataset", type=Path, default=Path("data/sumo"))
     p.add_argument("--split", default="val")
     p.add_argument("--scenes", type=int, default=96, help="per network (the first ones of the split)")
-    p.add_argument("--factors", default="1.5,2,3", help="candidates per kept sample, comma-separated")
+    p.add_argument("--noise", default="random,sobol", help=f"prior noise, comma-separated ({', '.join(SAMPLE_NOISES)})")
+    p.add_argument("--factors", default="1,1.25,1.6,2", help="candidates per kept sample (1: i.i.d.), comma-separated")
+    p.add_argument("--seeds", type=int, default=3, help="generator seeds 0..N-1, averaged")
     p.add_argument("-k", "--num-samples", type=int, default=20)
     p.add_argument("--batch-size", type=int, default=8)
-    p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=2)
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
+    noises = [n.strip() for n in args.noise.split(",") if n.strip()]
     factors = [float(f) for f in args.factors.split(",")]
+    if not noises or any(n not in SAMPLE_NOISES for n in noises):
+        raise SystemExit(f"--noise: one or more of {', '.join(SAMPLE_NOISES)}, got {args.noise!r}")
+    if not factors or any(not 1.0 <= f <= 4.0 for f in factors) or args.seeds < 1:
+        raise SystemExit("--factors in [1, 4] and --seeds >= 1 are required")
     k = args.num_samples
 
     model = load_predictor(args.checkpoint)
     if not isinstance(model, SocialWaGDAT):
         raise SystemExit(f"{args.checkpoint}: not a Social-WaGDAT model")
-    # Draw i.i.d. here and select below, whatever the checkpoint's own setting; in the order drawn, so the first K
-    # draws are an i.i.d. sample (latent.sample_order = "progress" would sort all the draws by distance first).
-    latent = dataclasses.replace(model.config.latent, sample_select="iid", sample_order="draw")
-    model.config = dataclasses.replace(model.config, latent=latent)
+    own = model.config
     payload, _ = read_checkpoint(args.checkpoint)
-    settings = checkpoint_data_settings(payload)
     data = open_dataset(args.dataset)
     split = data.split(args.split)
-    collate = make_collator(data.maps, settings, use_context=model.info.uses_context)
-    draws = max(candidate_count(k, f) for f in factors)
-    columns = ["iid"] + [f"kmeans x{f:g}" for f in factors]
-    print(f"{args.checkpoint}: {args.split} split, first {args.scenes} scenes per network, K = {k}, {draws} draws")
-    print("| network | agents | " + " | ".join(columns) + " |")
+    collate = make_collator(data.maps, checkpoint_data_settings(payload), use_context=model.info.uses_context)
+    columns = [(noise, f) for noise in noises for f in factors]
+
+    def configured(noise: str, factor: float) -> None:
+        select = "iid" if factor == 1.0 else "kmeans"
+        latent = dataclasses.replace(own.latent, sample_select=select, sample_candidates=factor, sample_noise=noise)
+        model.config = dataclasses.replace(own, latent=latent)
+
+    labels = [f"{noise} x{f:g}" + (" (i.i.d.)" if f == 1.0 else "") for noise, f in columns]
+    current = (
+        f"{own.latent.sample_noise} x{own.latent.sample_candidates if own.latent.sample_select == 'kmeans' else 1:g}"
+    )
+    print(
+        f"{args.checkpoint}: {args.split} split, first {args.scenes} scenes per network, K = {k}, {args.seeds} seeds;"
+    )
+    print(
+        f"minADE_{k} / minFDE_{k} at {model.info.horizon_steps * model.info.dt:g} s, metres "
+        f"(the checkpoint's own: {current})"
+    )
+    print("| network | agents | " + " | ".join(labels) + " |")
     print("|---|---|" + "---|" * len(columns))
+    ranges = [0.0] * len(columns)
     for net, subset in network_subsets(split, args.scenes):  # in the order wagdat evaluate lists them
         loader = torch.utils.data.DataLoader(make_torch_dataset(subset), batch_size=args.batch_size, collate_fn=list)
-        sums = {c: torch.zeros(2, dtype=torch.float64) for c in columns}
-        count = 0
-        generator = torch.Generator().manual_seed(args.seed)
+        batches = [collate(items) for items in loader]
         start = time.perf_counter()
-        for items in loader:
-            batch = collate(items)
-            samples = model.predict(batch.without_future(), draws, generator=generator)  # [B, N, S, T, 3]
-            agent = batch.agent_mask.bool()
-            picks = {"iid": samples[:, :, :k]}
-            for f, column in zip(factors, columns[1:], strict=True):
-                kept = samples.new_zeros(*samples.shape[:2], k, *samples.shape[3:])
-                kept[agent] = select_representatives(samples[agent][:, : candidate_count(k, f)], k)
-                picks[column] = kept
-            for column, picked in picks.items():
-                x = _metric_inputs(batch, picked, data.dt, data.kind)
-                d = metrics.min_ade_fde(x.samples, x.truth, x.mask)
-                valid = agent & x.mask.any(-1)
-                sums[column] += torch.stack([d.min_ade[valid].sum(), d.min_fde[valid].sum()]).double()
-            count += int((agent & batch.future_mask.any(-1)).sum())
-        cells = [f"{s[0] / count:.3f} / {s[1] / count:.3f}" for s in sums.values()]
-        print(f"| {net} | {count} | " + " | ".join(cells) + f" |   ({time.perf_counter() - start:.0f} s)")
+        cells = []
+        count = sum(int((b.agent_mask.bool() & b.future_mask.any(-1)).sum()) for b in batches)
+        for c, (noise, factor) in enumerate(columns):
+            configured(noise, factor)
+            per_seed = []
+            for seed in range(args.seeds):
+                generator = torch.Generator().manual_seed(seed)
+                total = torch.zeros(2, dtype=torch.float64)
+                for batch in batches:
+                    samples = model.predict(batch.without_future(), k, generator=generator)  # [B, N, K, T, 3]
+                    x = _metric_inputs(batch, samples, data.dt, data.kind)
+                    d = metrics.min_ade_fde(x.samples, x.truth, x.mask)
+                    valid = batch.agent_mask.bool() & x.mask.any(-1)
+                    total += torch.stack([d.min_ade[valid].sum(), d.min_fde[valid].sum()]).double()
+                per_seed.append(total / count)
+            figures = torch.stack(per_seed)  # [seeds, 2]
+            ranges[c] = max(ranges[c], float(figures[:, 0].max() - figures[:, 0].min()))
+            cells.append(f"{figures[:, 0].mean():.4f} / {figures[:, 1].mean():.4f}")
+        print(f"| {net} | {count} | " + " | ".join(cells) + f" |   ({time.perf_counter() - start:.0f} s)", flush=True)
+    model.config = own
+    if args.seeds > 1:
+        print(
+            "seed-to-seed range of minADE, largest over the networks: "
+            + ", ".join(f"{label} {r:.4f}" for label, r in zip(labels, ranges, strict=True))
+        )
     return 0
 
 

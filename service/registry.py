@@ -21,7 +21,7 @@ import torch
 
 from service.convert import ConvertedScenes, samples_to_scenes, scenes_to_batch, warmup_scene
 from service.schemas import SceneInput
-from wagdat.config import SAMPLE_ORDERS, SAMPLE_SELECTS, SampleOrder, SampleSelect
+from wagdat.config import SAMPLE_NOISES, SAMPLE_ORDERS, SAMPLE_SELECTS, SampleNoise, SampleOrder, SampleSelect
 from wagdat.errors import UserError
 from wagdat.predictor import Predictor, PredictorInfo, Randomness
 
@@ -70,6 +70,13 @@ class ServedModel:
         say (the baselines: MM-MLP's heads keep their own order)."""
         value = getattr(self.predictor, "sample_order", None)
         return cast("SampleOrder", value) if value in SAMPLE_ORDERS else None
+
+    @property
+    def sample_noise(self) -> SampleNoise | None:
+        """Where the predictor's prior noise comes from (``"random"``, ``"sobol"``), ``None`` when it does not
+        say (the baselines)."""
+        value = getattr(self.predictor, "sample_noise", None)
+        return cast("SampleNoise", value) if value in SAMPLE_NOISES else None
 
     def predict_scenes(
         self,

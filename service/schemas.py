@@ -223,6 +223,14 @@ class ModelDescription(BaseModel):
             "agents' samples pair at random); null: the model's own order (baselines)"
         ),
     )
+    sample_noise: Literal["random", "sobol"] | None = Field(
+        None,
+        description=(
+            "'sobol': each agent's prior draws are a scrambled Sobol' point set (randomised quasi-Monte Carlo: "
+            "they cover the distribution evenly); 'random': independent draws; null: not a latent-sampling model "
+            "(baselines)"
+        ),
+    )
     default: bool
     limits: Limits
 
@@ -242,6 +250,7 @@ MODELS_EXAMPLE: JsonDict = {
             "context_maps": ["roundabout"],
             "sample_select": "kmeans",
             "sample_order": "progress",
+            "sample_noise": "sobol",
             "default": True,
             "limits": {
                 "max_scenes": 256,

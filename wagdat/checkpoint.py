@@ -134,7 +134,7 @@ def save_model(path: str | os.PathLike, name: str, model: Any, meta: dict[str, A
 
 
 # The config keys that change how a trained Social-WaGDAT samples, not what it learned: safe to set afterwards.
-SAMPLING_KEYS = ("sample_select", "sample_candidates", "sample_order")
+SAMPLING_KEYS = ("sample_select", "sample_candidates", "sample_order", "sample_noise")
 
 
 def set_sampling(
@@ -143,9 +143,10 @@ def set_sampling(
     select: str | None = None,
     candidates: float | None = None,
     order: str | None = None,
+    noise: str | None = None,
 ) -> str:
-    """Write ``source``'s Social-WaGDAT to ``target`` with ``latent.sample_select``, ``sample_candidates`` and
-    ``sample_order`` set (``None``: keep the stored value).
+    """Write ``source``'s Social-WaGDAT to ``target`` with ``latent.sample_select``, ``sample_candidates``,
+    ``sample_order`` and ``sample_noise`` set (``None``: keep the stored value).
 
     The weights and everything else stay as trained; ``meta["sampling"]`` records the source's version and the
     setting. ``target`` may be ``source`` (written atomically). Returns the new content hash.
@@ -153,13 +154,14 @@ def set_sampling(
     Raises:
         UserError: an unreadable checkpoint, one that is not Social-WaGDAT, nothing to set, or a bad value (named).
     """
-    if select is None and candidates is None and order is None:
-        raise UserError("nothing to set: give --select, --candidates or --order")
+    if select is None and candidates is None and order is None and noise is None:
+        raise UserError("nothing to set: give --select, --candidates, --order or --noise")
     payload, version = read_checkpoint(source)
     if payload["predictor"] != "wagdat":
         raise UserError(f"{source}: a {payload['predictor']!r} checkpoint; sample selection is Social-WaGDAT's")
     latent = dict(payload["config"].get("latent") or {})
-    for key, value in (("sample_select", select), ("sample_candidates", candidates), ("sample_order", order)):
+    values = (select, candidates, order, noise)
+    for key, value in zip(SAMPLING_KEYS, values, strict=True):
         if value is not None:
             latent[key] = value
     config = {**payload["config"], "latent": latent}

@@ -34,11 +34,18 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             help="draw (as drawn) or progress (each agent's samples by distance travelled, so the k-th samples of a "
             "scene form one joint hypothesis); default: keep.",
         ),
+        noise: str | None = typer.Option(
+            None,
+            "--noise",
+            help="random (independent prior draws) or sobol (a scrambled Sobol' set per agent: the draws cover "
+            "the prior evenly); default: keep.",
+        ),
     ) -> None:
-        """Set latent.sample_select / sample_candidates / sample_order of a trained model; the weights stay."""
+        """Set latent.sample_select / sample_candidates / sample_order / sample_noise of a trained model; the
+        weights stay."""
         from wagdat.checkpoint import SAMPLING_KEYS, load_predictor, set_sampling
 
-        version = set_sampling(source, out, select, candidates, order)
+        version = set_sampling(source, out, select, candidates, order, noise)
         latent = load_predictor(out).config.latent  # type: ignore[attr-defined]
         setting = ", ".join(f"{k} {getattr(latent, k)!r}" for k in SAMPLING_KEYS)
         typer.echo(f"wrote {out} (version {version}, {setting}, from {source})")

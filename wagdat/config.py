@@ -33,6 +33,9 @@ SAMPLE_SELECTS: tuple[SampleSelect, ...] = ("iid", "kmeans")
 # Which sample of one agent goes with which of another (LatentConfig.sample_order).
 SampleOrder = Literal["draw", "progress"]
 SAMPLE_ORDERS: tuple[SampleOrder, ...] = ("draw", "progress")
+# Where the prior draws' standard-normal noise comes from (LatentConfig.sample_noise).
+SampleNoise = Literal["random", "sobol"]
+SAMPLE_NOISES: tuple[SampleNoise, ...] = ("random", "sobol")
 VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K")
 
 
@@ -184,6 +187,12 @@ class LatentConfig:
             samples is the same either way (minADE_K, KDE-NLL, feasibility unchanged); what changes is how often
             the k-th samples of two agents collide: on 96 validation scenes per network, cross-collision fell
             from 0.0155 / 0.0075 / 0.0032 to 0.0118 / 0.0056 / 0.0024 (RA / UI / HR, benchmarks/sample_order.py).
+        sample_noise: where the prior draws' N(0, I) noise comes from (inference only): ``"random"`` (the
+            paper's: independent draws) or ``"sobol"`` (our addition: randomised quasi-Monte Carlo, an agent's
+            draws a scrambled Sobol' point set, ``wagdat.qmc``; each draw is still N(0, I), but the set covers the
+            prior evenly instead of clumping). On the SUMO validation scenes it lowered minADE_20 of i.i.d. draws
+            by 5-13 % and, under K-means selection, let fewer candidates (x1.6) do better than twice as many
+            random ones (README, "Sample selection").
     """
 
     latent_dim: int = 32
@@ -198,6 +207,7 @@ class LatentConfig:
     sample_select: SampleSelect = "iid"
     sample_candidates: float = 2.0
     sample_order: SampleOrder = "draw"
+    sample_noise: SampleNoise = "random"
 
     def __post_init__(self) -> None:
         for name in ("latent_dim", "encoder_hidden", "encoder_layers", "prior_modes"):
@@ -221,6 +231,7 @@ class LatentConfig:
         if not 1.0 <= self.sample_candidates <= 4.0:
             raise ValueError(f"latent.sample_candidates must be in [1, 4], got {self.sample_candidates!r}")
         _choice("latent.sample_order", self.sample_order, SAMPLE_ORDERS)
+        _choice("latent.sample_noise", self.sample_noise, SAMPLE_NOISES)
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ import torch.nn.functional as F
 from torch import Tensor, nn
 
 from wagdat import metrics
-from wagdat.config import SAMPLE_SELECTS, ModelConfig, SampleOrder, SampleSelect
+from wagdat.config import SAMPLE_SELECTS, ModelConfig, SampleNoise, SampleOrder, SampleSelect
 from wagdat.data.batch import SceneBatch
 from wagdat.dynamics import BicycleState, initial_steering, wrap_angle
 from wagdat.layout import HEADING, POSE_DIM, SPEED, XY
@@ -37,7 +37,8 @@ from wagdat.nn.cvae import GaussianHead, MixtureHead, kl_diag_gaussians, mmd, re
 from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
 from wagdat.nn.features import FeatureExtractor, mlp, rotate
 from wagdat.nn.gdat import GDATEncoder
-from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals
+from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals, torch_normals
+from wagdat.qmc import sobol_normals
 from wagdat.registry import register_model
 from wagdat.selection import candidate_count, order_by_progress, select_representatives
 
@@ -410,10 +411,15 @@ class SocialWaGDAT(nn.Module):
                 z = mean if self.point_latent is None else mean + self.point_latent(v_h)[:, None]
             else:
                 per_scene = scene_generators(generator, b)
-                if per_scene is None:
-                    noise = torch.randn(m, draws, zdim, generator=generator, device=mean.device, dtype=mean.dtype)
+                sobol = self.config.latent.sample_noise == "sobol"
+                single = generator if isinstance(generator, torch.Generator) else None  # when per_scene is None
+                if per_scene is None and not sobol:
+                    noise = torch.randn(m, draws, zdim, generator=single, device=mean.device, dtype=mean.dtype)
+                elif per_scene is None:  # a generator lives on the CPU
+                    noise = sobol_normals((m, draws, zdim), single, mean.dtype).to(mean.device)
                 else:  # [M, S, Z]: the agents are scene-major, as agent_mask orders them
-                    scene_draws = scene_normals(per_scene, agent, lambda c: (c, draws, zdim), mean.dtype)
+                    draw = sobol_normals if sobol else torch_normals
+                    scene_draws = scene_normals(per_scene, agent, lambda c: (c, draws, zdim), mean.dtype, draw)
                     noise = torch.cat(scene_draws).to(mean.device)
                 z = reparameterize(mean, logvar, noise)
             local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
@@ -428,6 +434,11 @@ class SocialWaGDAT(nn.Module):
     def sample_select(self) -> SampleSelect:
         """``latent.sample_select``: how ``predict`` picks its samples unless told otherwise (the service lists it)."""
         return self.config.latent.sample_select
+
+    @property
+    def sample_noise(self) -> SampleNoise:
+        """``latent.sample_noise``: independent ("random") or quasi-random ("sobol") prior noise."""
+        return self.config.latent.sample_noise
 
     @property
     def sample_order(self) -> SampleOrder:

@@ -38,13 +38,23 @@ def scene_generators(generator: Randomness, batch_size: int) -> Sequence[torch.G
     return generator
 
 
+# A standard-normal draw: (shape, generator, dtype) -> tensor of that shape (torch.randn's, or wagdat.qmc's).
+NormalDraw = Callable[[tuple[int, ...], torch.Generator | None, torch.dtype], Tensor]
+
+
+def torch_normals(shape: tuple[int, ...], generator: torch.Generator | None, dtype: torch.dtype) -> Tensor:
+    """Independent standard-normal draws (``torch.randn``), as ``NormalDraw``."""
+    return torch.randn(shape, generator=generator, dtype=dtype)
+
+
 def scene_normals(
     generators: Sequence[torch.Generator | None],
     agent_mask: Tensor,
     shape_of: Callable[[int], tuple[int, ...]],
     dtype: torch.dtype = torch.float32,
+    draw: NormalDraw = torch_normals,
 ) -> list[Tensor]:
-    """One standard-normal draw per scene: ``randn(shape_of(agents in scene b))`` from ``generators[b]``.
+    """One standard-normal draw per scene: ``draw(shape_of(agents in scene b))`` from ``generators[b]``.
 
     Args:
         generators: [B] generators (``None``: torch's global one); consecutive scenes may share one, which then
@@ -52,9 +62,11 @@ def scene_normals(
         agent_mask: [B, N] real agents.
         shape_of: the draw's shape for a scene with that many real agents.
         dtype: of the draws (on the CPU, where the generators live).
+        draw: how a scene's noise is drawn (default ``torch.randn``; ``wagdat.qmc.sobol_normals`` for
+            ``latent.sample_noise = "sobol"``).
     """
     counts = agent_mask.bool().sum(dim=1).tolist()
-    return [torch.randn(shape_of(c), generator=g, dtype=dtype) for c, g in zip(counts, generators, strict=True)]
+    return [draw(shape_of(c), g, dtype) for c, g in zip(counts, generators, strict=True)]
 
 
 def agent_normal(generator: Randomness, agent_mask: Tensor, tail: tuple[int, ...], dtype: torch.dtype) -> Tensor:

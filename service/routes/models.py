@@ -46,6 +46,7 @@ async def list_models(state: StateDep) -> ModelsResponse:
                 context_maps=sorted(model.context_maps) if model.patch_spec is not None else [],
                 sample_select=model.sample_select,
                 sample_order=model.sample_order,
+                sample_noise=model.sample_noise,
                 default=name == registry.default_model,
                 limits=limits,
             )

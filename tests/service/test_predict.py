@@ -111,8 +111,8 @@ async def test_a_request_picks_the_sample_selection_of_a_model_that_offers_it(se
     scene = [[agent("a", STRAIGHT), agent("b", [[5.0, 3.0], [5.0, 2.0], [5.0, 1.0]])]]
     async with client_for(settings, make_registry(km, fake)) as c:
         models = (await c.get("/v1/models")).json()["models"]
-        listed = {m["name"]: (m["sample_select"], m["sample_order"]) for m in models}
-        assert listed == {"wagdat": ("kmeans", "draw"), "fake": (None, None)}
+        listed = {m["name"]: (m["sample_select"], m["sample_order"], m["sample_noise"]) for m in models}
+        assert listed == {"wagdat": ("kmeans", "draw", "random"), "fake": (None, None, None)}
         answers = {}
         for select in (None, "kmeans", "iid"):
             extra = {} if select is None else {"sample_select": select}

@@ -552,6 +552,7 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
         "sample_select": "kmeans",
         "sample_candidates": 2.0,
         "sample_order": "draw",
+        "sample_noise": "random",
     }
     # Back to i.i.d. in place, with another factor kept in the config.
     args = ("checkpoint", "sampling", str(tmp_path / "km.pt"), "--out", str(tmp_path / "km.pt"))
@@ -567,6 +568,7 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
         ((str(tmp_path / "iid.pt"), "--select", "nms"), "sample_select"),
         ((str(tmp_path / "iid.pt"), "--candidates", "0.5"), "sample_candidates"),
         ((str(tmp_path / "iid.pt"), "--order", "speed"), "sample_order"),
+        ((str(tmp_path / "iid.pt"), "--noise", "halton"), "sample_noise"),
         ((str(tmp_path / "iid.pt"),), "nothing to set"),
         ((str(tmp_path / "other.pt"), "--select", "iid"), "'mm-mlp' checkpoint"),
         ((str(tmp_path / "missing.pt"), "--select", "iid"), "checkpoint not found"),
@@ -603,6 +605,28 @@ def test_progress_order_pairs_the_agents_samples_by_distance_and_keeps_each_set(
     assert (set_only_order.config.latent.sample_select, set_only_order.config.latent.sample_order) == (
         "iid",
         "progress",
+    )
+
+
+def test_sobol_noise_changes_the_draws_not_the_single_sample(tmp_path) -> None:
+    batch = _batch()
+    for select in ("iid", "kmeans"):
+        random = _model(latent={"sample_select": select})
+        sobol = _model(latent={"sample_select": select, "sample_noise": "sobol"})
+        assert (random.sample_noise, sobol.sample_noise) == ("random", "sobol")
+        a, b = _seeded(sobol, batch, k=8), _seeded(sobol, batch, k=8)
+        assert torch.equal(a, b) and bool(a.isfinite().all())  # a seed repeats
+        assert not torch.allclose(a, _seeded(random, batch, k=8))
+        assert not torch.allclose(a, _seeded(sobol, batch, seed=8, k=8))
+        torch.testing.assert_close(sobol.predict(batch, 2, mode="mean"), random.predict(batch, 2, mode="mean"))
+    save_model(tmp_path / "r.pt", "wagdat", _model())
+    argv = ("checkpoint", "sampling", str(tmp_path / "r.pt"), "--out", str(tmp_path / "s.pt"), "--noise", "sobol")
+    assert _cli(*argv) == 0
+    loaded = load_predictor(tmp_path / "s.pt")
+    assert isinstance(loaded, SocialWaGDAT) and loaded.sample_noise == "sobol"
+    assert loaded.config.latent.sample_select == "iid"  # the rest kept
+    torch.testing.assert_close(
+        _seeded(loaded, batch), _seeded(_model(latent={"sample_noise": "sobol"}), batch), atol=0, rtol=0
     )
 
 

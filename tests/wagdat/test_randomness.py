@@ -20,8 +20,12 @@ EXTRA = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
 
 def _predictor(name: str) -> Predictor:
     torch.manual_seed(0)
-    if name in ("wagdat", "wagdat-kmeans"):
-        latent = {"sample_select": "kmeans"} if name == "wagdat-kmeans" else {}
+    if name.startswith("wagdat"):
+        latent = {
+            "wagdat": {},
+            "wagdat-kmeans": {"sample_select": "kmeans"},
+            "wagdat-sobol": {"sample_select": "kmeans", "sample_noise": "sobol"},
+        }[name]
         model = SocialWaGDAT.from_config({"variant": "T+C+K", "latent": latent}, EXTRA).eval()
         torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)  # as after training (a fresh head is 0)
         return model
@@ -49,7 +53,7 @@ def _gens(*seeds: int) -> list[torch.Generator | None]:
     return [torch.Generator().manual_seed(s) for s in seeds]
 
 
-@pytest.mark.parametrize("name", ["wagdat", "wagdat-kmeans", "cvm-s", "p-lstm"])
+@pytest.mark.parametrize("name", ["wagdat", "wagdat-kmeans", "wagdat-sobol", "cvm-s", "p-lstm"])
 def test_scene_samples_do_not_depend_on_the_batch(name: str) -> None:
     predictor = _predictor(name)
     batch = synthetic_batch(3, 5, 4, 6, generator=torch.Generator().manual_seed(3), spread_m=25.0).without_future()
@@ -67,7 +71,7 @@ def test_scene_samples_do_not_depend_on_the_batch(name: str) -> None:
 def test_one_generator_for_a_lone_scene_is_the_single_generator_draw() -> None:
     """A one-scene batch gives the same samples with ``[g]`` as with ``g``: seeded requests kept theirs."""
     batch = _scene(synthetic_batch(2, 4, 4, 6, generator=torch.Generator().manual_seed(5)).without_future(), 0)
-    for name in ("wagdat", "cvm-s", "p-lstm"):
+    for name in ("wagdat", "wagdat-sobol", "cvm-s", "p-lstm"):
         predictor = _predictor(name)
         plain = predictor.predict(batch, 3, generator=torch.Generator().manual_seed(8))
         listed = predictor.predict(batch, 3, generator=_gens(8))

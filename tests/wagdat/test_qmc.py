@@ -1,0 +1,60 @@
+"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"``)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from wagdat.qmc import sobol_normals
+
+
+def _strata(noise: torch.Tensor, bins: int) -> torch.Tensor:
+    """Which of ``bins`` equal-probability strata of N(0, 1) each value falls in."""
+    u = torch.special.ndtr(noise.double())
+    return torch.floor(u * bins).long().clamp(max=bins - 1)
+
+
+def test_shape_dtype_and_empty() -> None:
+    x = sobol_normals((5, 20, 32), torch.Generator().manual_seed(0))
+    assert x.shape == (5, 20, 32) and x.dtype == torch.float32 and bool(x.isfinite().all())
+    assert sobol_normals((3, 7, 2), dtype=torch.float64).dtype == torch.float64
+    assert sobol_normals((0, 20, 32)).shape == (0, 20, 32)
+
+
+@pytest.mark.parametrize("draws", [32, 25])
+def test_every_coordinate_puts_at_most_one_draw_per_stratum(draws: int) -> None:
+    """A scrambled 32-point net: each coordinate has one point in each of 32 equal-probability strata (the first
+    25 points of the net: at most one); i.i.d. draws would share strata (P(no two share) ~ 1e-13 for 32)."""
+    x = sobol_normals((6, draws, 32), torch.Generator().manual_seed(1))
+    s = _strata(x, 32)  # [M, S, D]
+    counts = torch.zeros(6, 32, 32, dtype=torch.long).scatter_add_(1, s, torch.ones_like(s))  # [M, bins, D]
+    assert int(counts.max()) == 1 and int(counts.sum()) == 6 * draws * 32
+
+
+def test_the_first_two_coordinates_form_a_net() -> None:
+    """Every 4 x 8 (and 8 x 4) grid cell of the first two coordinates' strata holds exactly one of 32 draws."""
+    x = sobol_normals((4, 32, 8), torch.Generator().manual_seed(2))
+    for rows, cols in ((4, 8), (8, 4), (2, 16)):
+        cell = _strata(x[..., 0], rows) * cols + _strata(x[..., 1], cols)  # [M, S]
+        counts = torch.zeros(4, rows * cols, dtype=torch.long).scatter_add_(1, cell, torch.ones_like(cell))
+        assert bool((counts == 1).all()), (rows, cols)
+
+
+def test_marginals_are_standard_normal_and_rows_independent() -> None:
+    x = sobol_normals((4000, 20, 4), torch.Generator().manual_seed(3)).double()
+    assert abs(float(x.mean())) < 0.01 and abs(float(x.var()) - 1.0) < 0.02
+    assert abs(float((x < 1.0).double().mean()) - float(torch.special.ndtr(torch.tensor(1.0)))) < 0.005
+    # Agent i's k-th draw tells nothing of agent j's k-th (each row has its own scramble and point order).
+    a, b = x[0::2, :, 0].flatten(), x[1::2, :, 0].flatten()
+    assert abs(float(torch.corrcoef(torch.stack([a, b]))[0, 1])) < 0.03
+    # Within a row the draws are not independent: they spread (the sample mean varies far less than 1 / S).
+    assert float(x[:, :, 0].mean(dim=1).var()) < 0.2 / 20
+
+
+def test_draws_repeat_with_the_seed_only() -> None:
+    a = sobol_normals((3, 16, 8), torch.Generator().manual_seed(4))
+    b = sobol_normals((3, 16, 8), torch.Generator().manual_seed(4))
+    c = sobol_normals((3, 16, 8), torch.Generator().manual_seed(5))
+    assert torch.equal(a, b) and not torch.allclose(a, c)
+    assert not torch.allclose(a[0], a[1])  # rows get their own randomisation
+    assert float(a.abs().max()) < 5.4  # u is kept 2^-24 from 0 and 1: at most 5.3 standard deviations
