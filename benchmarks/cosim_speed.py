@@ -6,9 +6,12 @@ scenario and seed, SUMO with the recorder's ``LiveReader`` alone (the ceiling th
 
     python benchmarks/cosim_speed.py --duration 300 --models cvm -k 20
     python benchmarks/cosim_speed.py --models wagdat --service-url URL --sample-select iid,kmeans --rounds 2
+    python benchmarks/cosim_speed.py --models wagdat --model-dir models --workers 1,2 --rounds 2
 
 ``--sample-select iid,kmeans`` runs the co-simulation once per value (``--rounds`` times, alternating) against the
-same service and prints the real-time factors side by side.
+same service and prints the real-time factors side by side. ``--workers 1,2`` (without ``--service-url``) starts
+one service per value, each with that many worker processes (one torch thread each) serving ``--model-dir``, and
+alternates between them the same way.
 
 Target: a real-time factor of at least 20.
 """
@@ -16,6 +19,7 @@ Target: a real-time factor of at least 20.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import sys
@@ -58,11 +62,25 @@ def main(argv: list[str] | None = None) -> int:
         help="iid, kmeans or both (iid,kmeans: run after run against the same service, side by side; default: "
         "each model's own)",
     )
-    p.add_argument("--rounds", type=int, default=1, help="runs of each --sample-select value, alternating")
+    p.add_argument(
+        "--model-dir", type=Path, default=None, help="checkpoints the started service serves (default: none, builtins)"
+    )
+    p.add_argument(
+        "--workers", default="1", help="worker processes of the started service; 1,2: one service each, alternating"
+    )
+    p.add_argument("--rounds", type=int, default=1, help="runs of each setting, alternating")
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
     selects: list[str | None] = [v.strip() for v in args.sample_select.split(",") if v.strip()] or [None]
+    try:
+        workers = [int(v) for v in args.workers.split(",") if v.strip()]
+    except ValueError:
+        raise SystemExit(f"--workers: comma-separated integers, got {args.workers!r}") from None
+    if not workers or min(workers) < 1:
+        raise SystemExit(f"--workers: at least one count >= 1, got {args.workers!r}")
+    if args.service_url and (len(workers) > 1 or args.model_dir is not None):
+        raise SystemExit("--workers and --model-dir apply to the service started here, not to --service-url")
 
     def run(url: str, select: str | None) -> dict:
         config = CosimConfig(
@@ -81,29 +99,41 @@ def main(argv: list[str] | None = None) -> int:
         )
         return run_cosim(config).to_json()
 
-    def run_all(url: str) -> list[tuple[str | None, dict]]:
-        return [(select, run(url, select)) for _ in range(args.rounds) for select in selects]
+    def run_all(urls: dict[int | None, str]) -> list[tuple[int | None, str | None, dict]]:
+        return [
+            (w, select, run(url, select)) for _ in range(args.rounds) for w, url in urls.items() for select in selects
+        ]
 
     if args.service_url:
-        runs = run_all(args.service_url)
+        runs = run_all({None: args.service_url})
     else:
-        with tempfile.TemporaryDirectory() as tmp:
-            (Path(tmp) / "models").mkdir()
-            with serve(Path(tmp) / "models", Path(tmp) / "service.log") as url:
-                runs = run_all(url)
-    sim_s = runs[0][1]["timing"]["simulated_s"]
+        with tempfile.TemporaryDirectory() as tmp, contextlib.ExitStack() as stack:
+            model_dir = args.model_dir
+            if model_dir is None:
+                model_dir = Path(tmp) / "models"
+                model_dir.mkdir()
+            urls: dict[int | None, str] = {
+                w: stack.enter_context(serve(model_dir, Path(tmp) / f"service{w}.log", workers=w)) for w in workers
+            }
+            runs = run_all(urls)
+    sim_s = runs[0][2]["timing"]["simulated_s"]
     bare = bare_sumo(args.scenario, args.seed, sim_s, round(args.period / 0.1), 0.1)
-    figures = [report(args, res, select, bare) for select, res in runs]
+    figures = [report(args, res, select, bare, w) for w, select, res in runs]
     if len(runs) > 1:
-        side = ", ".join(f"{f['sample_select']} {f['rtf']:.1f}x" for f in figures)
+        side = ", ".join(
+            " ".join(x for x in (f"{f['workers']} workers" if f["workers"] else "", f["sample_select"] or "") if x)
+            + f" {f['rtf']:.1f}x"
+            for f in figures
+        )
         print(f"real-time factors side by side (run order): {side}")
     if args.json:
         args.json.write_text(json.dumps(figures if len(figures) > 1 else figures[0]))
     return 0 if all(f["rtf"] >= TARGET_RTF for f in figures) else 1
 
 
-def report(args: argparse.Namespace, res: dict, select: str | None, bare: float) -> dict:
-    """Print one run's real-time factor and where its time went; return the figures."""
+def report(args: argparse.Namespace, res: dict, select: str | None, bare: float, workers: int | None) -> dict:
+    """Print one run's real-time factor and where its time went; return the figures (``workers``: of the service
+    started here, ``None`` for ``--service-url``)."""
     t = res["timing"]
     sim_s, wall = t["simulated_s"], t["per_seed_wall_s"]
     used = {m: d.get("sample_select") for m, d in res["models"].items()}
@@ -129,7 +159,9 @@ def report(args: argparse.Namespace, res: dict, select: str | None, bare: float)
     rtf = sim_s / wall
     print(
         f"co-simulation speed: {args.scenario}, models {args.models}, K={args.num_samples}, period {args.period} s, "
-        f"pipeline {args.pipeline}, sample selection "
+        f"pipeline {args.pipeline}, "
+        + (f"{workers} service worker(s), " if workers else "")
+        + "sample selection "
         + (", ".join(f"{m} {v}" for m, v in used.items() if v) or "none offered")
     )
     print(f"  simulated {sim_s:.0f} s in {wall:.1f} s wall: real-time factor {rtf:.1f}x (target >= {TARGET_RTF:.0f}x)")
@@ -148,6 +180,7 @@ def report(args: argparse.Namespace, res: dict, select: str | None, bare: float)
         print(f"  {name:<36}{sec:>9.2f}")
     return {
         "sample_select": select,
+        "workers": workers,
         "used": used,
         "rtf": rtf,
         "bare_sumo_rtf": sim_s / bare,

@@ -40,6 +40,11 @@ DEMO_PERIOD_S = 1.0
 # machine with benchmarks/cosim_speed.py, roundabout, pipeline 2, session 5: 16.1x / 16.3x real time with 1,
 # 12.5x with 2).
 SERVICE_TORCH_THREADS = 1
+# Worker processes of the demo's service (unless WAGDAT_WORKERS is set): the co-simulation keeps up to three
+# requests on the wire and the demo queries three models, so a second process answers while the first computes;
+# each runs SERVICE_TORCH_THREADS thread(s). Measured on the 2-core machine (session 12, `wagdat demo` with
+# WAGDAT_WORKERS=1 then 2): real-time factor 30.0x -> 52.9x on RA, 41.1x -> 72.7x on UI.
+SERVICE_WORKERS = max(1, min(2, os.cpu_count() or 1))
 
 
 def free_port() -> int:
@@ -59,19 +64,26 @@ def _tail(path: Path, lines: int = 5) -> str:
 
 @contextlib.contextmanager
 def serve(
-    model_dir: Path | None, log_path: Path, port: int | None = None, ready_timeout_s: float = READY_TIMEOUT_S
+    model_dir: Path | None,
+    log_path: Path,
+    port: int | None = None,
+    ready_timeout_s: float = READY_TIMEOUT_S,
+    workers: int = 1,
 ) -> Iterator[str]:
     """Run ``wagdat serve`` on loopback for the duration of the block; yields its base URL.
 
     The service runs in its own session, so a Ctrl-C reaches this process only, and it is stopped here (SIGTERM,
-    then SIGKILL) however the block ends. It gets ``SERVICE_TORCH_THREADS`` torch threads unless the environment
-    sets ``WAGDAT_TORCH_THREADS``.
+    then SIGKILL of its process group) however the block ends. It gets ``SERVICE_TORCH_THREADS`` torch threads
+    and ``workers`` processes unless the environment sets ``WAGDAT_TORCH_THREADS`` / ``WAGDAT_WORKERS``. A worker
+    accepts connections only once it has loaded the models, so requests after readiness never meet one that is
+    still starting.
 
     Args:
         model_dir: ``--model-dir`` (``None``: the service's default, ``<repo>/models``).
         log_path: where the service's output goes.
         port: the port (default: a free one).
         ready_timeout_s: how long to wait for ``/readyz``.
+        workers: uvicorn worker processes.
 
     Raises:
         UserError: the service exited or did not become ready in time (the message quotes its log).
@@ -84,6 +96,7 @@ def serve(
     url = f"http://127.0.0.1:{port}"
     env = {**os.environ}
     env.setdefault("WAGDAT_TORCH_THREADS", str(SERVICE_TORCH_THREADS))
+    env.setdefault("WAGDAT_WORKERS", str(workers))
     with open(log_path, "wb") as out:
         proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True, env=env)
     try:
@@ -97,7 +110,7 @@ def serve(
                 if time.monotonic() > deadline:
                     raise UserError(f"wagdat serve was not ready within {ready_timeout_s:.0f} s (log: {log_path})")
                 time.sleep(0.2)
-        log.info("service ready at %s (pid %d)", url, proc.pid)
+        log.info("service ready at %s (pid %d, %s worker process(es))", url, proc.pid, env["WAGDAT_WORKERS"])
         yield url
     finally:
         stop(proc)
@@ -112,6 +125,9 @@ def stop(proc: subprocess.Popen) -> None:
     try:
         proc.wait(STOP_TIMEOUT_S)
     except subprocess.TimeoutExpired:
+        # The whole group: with several workers the supervisor's children would outlive it.
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(proc.pid, signal.SIGKILL)
         with contextlib.suppress(ProcessLookupError):
             proc.kill()
         proc.wait(5)
@@ -177,7 +193,9 @@ def run_demo(
     t0 = time.perf_counter()
     results: dict[str, Any] = {}
     tables: list[str] = []
-    with serve(model_dir if model_dir is not None else _default_model_dir(), out / "service.log") as url:
+    with serve(
+        model_dir if model_dir is not None else _default_model_dir(), out / "service.log", workers=SERVICE_WORKERS
+    ) as url:
         with ServiceClient(url) as client:
             served = list(client.models())
         chosen = choose_models(models, served)

@@ -151,9 +151,9 @@ def test_choose_models_falls_back_to_builtins() -> None:
 # --- buffers ------------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("preset", "expected"), [(None, "1"), ("3", "3")])
+@pytest.mark.parametrize(("preset", "expected", "workers"), [(None, "1", "1"), ("3", "3", "2")])
 def test_serve_gives_the_service_one_torch_thread_unless_set(
-    preset: str | None, expected: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    preset: str | None, expected: str, workers: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     seen: dict[str, str] = {}
 
@@ -171,9 +171,53 @@ def test_serve_gives_the_service_one_torch_thread_unless_set(
     else:
         monkeypatch.setenv("WAGDAT_TORCH_THREADS", preset)
     monkeypatch.setattr("sumo_scenarios.demo.subprocess.Popen", Exited)
-    with pytest.raises(UserError, match="exited with code 2"), serve(None, tmp_path / "s.log", port=free_port()):
+    monkeypatch.delenv("WAGDAT_WORKERS", raising=False)
+    bad_start = pytest.raises(UserError, match="exited with code 2")
+    with bad_start, serve(None, tmp_path / "s.log", port=free_port(), workers=int(workers)):
         pass
-    assert seen["WAGDAT_TORCH_THREADS"] == expected
+    assert (seen["WAGDAT_TORCH_THREADS"], seen["WAGDAT_WORKERS"]) == (expected, workers)
+    monkeypatch.setenv("WAGDAT_WORKERS", "4")  # the environment's setting wins
+    with pytest.raises(UserError, match="exited with code 2"), serve(None, tmp_path / "s.log", workers=2):
+        pass
+    assert seen["WAGDAT_WORKERS"] == "4"
+
+
+@pytest.mark.integration
+def test_serve_with_two_workers_answers_and_leaves_no_process(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two worker processes answer after readiness; stopping the service ends its whole process group."""
+    started: list[subprocess.Popen] = []
+    real_popen = subprocess.Popen
+
+    def recording_popen(*args: object, **kwargs: object) -> subprocess.Popen:
+        proc = real_popen(*args, **kwargs)  # type: ignore[call-overload]
+        started.append(proc)
+        return proc
+
+    monkeypatch.delenv("WAGDAT_WORKERS", raising=False)
+    monkeypatch.setattr("sumo_scenarios.demo.subprocess.Popen", recording_popen)
+    (tmp_path / "models").mkdir()
+    history = [[0.0, 0.0], [5.0, 0.0], [10.0, 0.0]]
+    scene = {"scene_id": "s", "agents": [{"agent_id": "a", "kind": "vehicle", "history": history}]}
+    with serve(tmp_path / "models", tmp_path / "s.log", workers=2) as url:
+        for _ in range(6):  # a fresh connection each: the workers share the listening socket
+            r = httpx.post(f"{url}/predict", json={"model": "cvm", "num_samples": 2, "scenes": [scene]}, timeout=30)
+            assert r.status_code == 200, r.text
+        (proc,) = started
+    assert proc.returncode is not None
+    assert _living_in_group(proc.pid) == []  # no worker outlived the supervisor
+
+
+def _living_in_group(pgid: int) -> list[int]:
+    """Processes of group ``pgid`` that are not zombies (multiprocessing's resource tracker stays one until reaped)."""
+    living = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (comm)": state, ppid, pgrp, ...
+        except (OSError, IndexError):
+            continue  # gone meanwhile
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            living.append(int(stat.parent.name))
+    return living
 
 
 def test_state_ring_gather_rejects_stale_entries() -> None:
