@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--workers: comma-separated integers, got {args.workers!r}") from None
     if not workers or min(workers) < 1:
         raise SystemExit(f"--workers: at least one count >= 1, got {args.workers!r}")
-    if args.service_url and (len(workers) > 1 or args.model_dir is not None):
+    if args.service_url and (workers != [1] or args.model_dir is not None):
         raise SystemExit("--workers and --model-dir apply to the service started here, not to --service-url")
 
     def run(url: str, select: str | None) -> dict:

@@ -191,8 +191,8 @@ class LatentConfig:
             paper's: independent draws) or ``"sobol"`` (our addition: randomised quasi-Monte Carlo, an agent's
             draws a scrambled Sobol' point set, ``wagdat.qmc``; each draw is still N(0, I), but the set covers the
             prior evenly instead of clumping). On the SUMO validation scenes it lowered minADE_20 of i.i.d. draws
-            by 5-13 % and, under K-means selection, let fewer candidates (x1.6) do better than twice as many
-            random ones (README, "Sample selection").
+            by 7-12 % and, under K-means selection, let fewer candidates (x1.6) do better than twice as many
+            random ones (README, "Prior noise").
     """
 
     latent_dim: int = 32
@@ -336,6 +336,9 @@ class LossConfig:
         variety_final_weight: add this times the error at the last valid future step to each sample's variety
             error (which sample wins, and what it is trained on): 0 (default) is the mean over the steps alone;
             1 weighs the final displacement as much as the average one.
+        variety_noise: the variety samples' prior noise, as ``latent.sample_noise`` for inference: ``"random"``
+            (independent draws) or ``"sobol"`` (a scrambled Sobol' set per agent, so training's best-of-K sees the
+            stratified draws inference makes with ``latent.sample_noise = "sobol"``).
         mode_weight: weight of the cross-entropy between the prior's mode weights and the variety term's
             winning mode (``latent.prior = "modes"`` only; MM-MLP's ``classification_weight``).
         mode_assignment: which mode c the mixture's KL bound ``KL(q || p_c) - log pi_c`` takes: ``"posterior"``
@@ -357,9 +360,11 @@ class LossConfig:
     mode_weight: float = 0.1
     mode_assignment: Literal["posterior", "winner"] = "posterior"
     point_weight: float = 1.0
+    variety_noise: SampleNoise = "random"
 
     def __post_init__(self) -> None:
         _choice("loss.variety_distance", self.variety_distance, ("squared", "euclidean"))
+        _choice("loss.variety_noise", self.variety_noise, SAMPLE_NOISES)
         _choice("loss.mode_assignment", self.mode_assignment, ("posterior", "winner"))
         names = ("gamma", "alpha", "beta", "variety_weight", "variety_final_weight", "mode_weight", "point_weight")
         for name in names:

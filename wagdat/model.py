@@ -549,7 +549,10 @@ class SocialWaGDAT(nn.Module):
         if use_variety:
             k = cfg.loss.variety_samples
             comp = torch.arange(k, device=means_p.device) % c  # the modes in turn
-            noise = torch.randn(m, k, zdim, dtype=means_p.dtype, device=means_p.device)
+            if cfg.loss.variety_noise == "sobol":  # from torch's global generator, as randn is
+                noise = sobol_normals((m, k, zdim), None, means_p.dtype).to(means_p.device)
+            else:
+                noise = torch.randn(m, k, zdim, dtype=means_p.dtype, device=means_p.device)
             z = torch.cat([z, reparameterize(means_p[:, comp], logvars_p[:, comp], noise)], dim=1)  # [M, 1+K, Z]
 
         if self.point_latent is not None:  # the single sample: the likeliest mode's mean plus the learned offset

@@ -658,6 +658,23 @@ def test_point_latent_starts_at_the_prior_mean_and_trains_alone() -> None:
         SocialWaGDAT.from_config({"latent": {"point_latent": True, "prior": "standard"}}, EXTRA)
 
 
+def test_variety_noise_sobol_draws_the_training_samples_as_inference_does() -> None:
+    batch = _batch()
+    losses = {}
+    for noise in ("random", "sobol"):
+        model = _model(loss={"variety_samples": 8, "variety_noise": noise}).train()
+        torch.manual_seed(3)
+        terms = model.training_loss(batch)
+        terms["loss"].backward()
+        variety = float(terms["variety"].detach())
+        assert math.isfinite(variety) and variety > 0
+        assert all(p.grad is not None for p in model.parameters() if p.requires_grad)
+        losses[noise] = variety
+    assert losses["random"] != losses["sobol"]  # the noise is drawn differently
+    with pytest.raises(UserError, match="variety_noise"):
+        SocialWaGDAT.from_config({"loss": {"variety_noise": "halton"}}, EXTRA)
+
+
 def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
     path = tmp_path / "m.pt"
     save_model(path, "wagdat", SocialWaGDAT.from_config({"variant": "T"}, EXTRA))
