@@ -13,7 +13,7 @@ The randomisation is Matousek's: a random lower-triangular binary matrix (linear
 digital shift, drawn per agent and coordinate, applied to the net's leading b bits; the bits below are uniform (a
 uniform offset within the point's stratum). Every agent gets its own independent randomisation, and its points a
 random order, so agent i's k-th draw is independent of agent j's k-th (the net's point order would otherwise pair
-them). All agents at once, ~10 tensor operations whatever their number: the scrambling is GF(2)-linear, so one
+them). All agents at once, ~30 tensor operations whatever their number: the scrambling is GF(2)-linear, so one
 lookup table of 2^b entries per agent and coordinate holds it (built by doubling, b steps).
 
 With S draws that are not a power of two, the first S points of the 2^b-point net are used (still stratified, less
