@@ -978,6 +978,10 @@ def train(
     if dist.is_main:
         logger.info("finished after epoch %d (%s); best %s", epoch, stopped_because, _jsonable(best))
     if own_process_group:
+        # Every rank past its last collective before any tears the group down: rank 0 still writes the history and
+        # its plot while the others are done, and a peer destroying its gloo pair meanwhile aborted a rank at exit
+        # ("terminate called without an active exception", seen once in CI).
+        torch.distributed.barrier()
         torch.distributed.destroy_process_group()
     return TrainResult(model, history, best, epoch, stopped_because, out_dir)
 
