@@ -173,3 +173,67 @@ def set_sampling(
     setting = {k: latent[k] for k in SAMPLING_KEYS if k in latent}
     meta = {**payload.get("meta", {}), "sampling": {"from_version": version, **setting}}
     return save_checkpoint(target, "wagdat", config, payload["state_dict"], payload.get("extra", {}), meta)
+
+
+def _equal(a: Any, b: Any) -> bool:
+    """Deep equality of checkpoint parts (dicts, lists, tensors, plain values)."""
+    if isinstance(a, torch.Tensor) or isinstance(b, torch.Tensor):
+        return isinstance(a, torch.Tensor) and isinstance(b, torch.Tensor) and a.shape == b.shape and torch.equal(a, b)
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_equal(a[k], b[k]) for k in a)
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple):
+        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
+    return type(a) is type(b) and a == b
+
+
+def _model_config(config: dict[str, Any]) -> dict[str, Any]:
+    """The config without what averaging may differ in: the loss weights (training only) and the sampling keys."""
+    latent = {k: v for k, v in (config.get("latent") or {}).items() if k not in SAMPLING_KEYS}
+    return {**{k: v for k, v in config.items() if k != "loss"}, "latent": latent}
+
+
+def average_checkpoints(sources: list[str | os.PathLike], target: str | os.PathLike) -> str:
+    """Write the uniform average of the weights of ``sources`` to ``target`` (a "model soup": fine-tunes of one
+    model, whatever their seeds or loss weights, averaged parameter by parameter, Wortsman et al. 2022).
+
+    The sources must be the same predictor with the same architecture and data settings (config, apart from the
+    loss weights and the sampling keys, and ``extra`` equal), their integer tensors equal. The result keeps the
+    first source's config (its sampling and loss weights), ``extra`` and training record (``meta``, whose data
+    settings ``wagdat evaluate`` reads); ``meta["average"]`` lists the sources and their versions. Returns the new
+    content hash.
+
+    Raises:
+        UserError: fewer than two sources, an unreadable one, or one that differs from the first (named).
+    """
+    if len(sources) < 2:
+        raise UserError(f"averaging needs at least two checkpoints, got {len(sources)}")
+    first, *rest = (read_checkpoint(path) for path in sources)
+    base = first[0]
+    sums = {k: v.double() if v.is_floating_point() else v for k, v in base["state_dict"].items()}
+    for path, (payload, _) in zip(sources[1:], rest, strict=True):
+        if payload["predictor"] != base["predictor"]:
+            raise UserError(f"{path}: a {payload['predictor']!r} checkpoint, {sources[0]} is {base['predictor']!r}")
+        if not _equal(_model_config(payload["config"]), _model_config(base["config"])):
+            raise UserError(f"{path}: its model config differs from {sources[0]}'s (beyond the loss and sampling)")
+        if not _equal(payload.get("extra", {}), base.get("extra", {})):
+            raise UserError(f"{path}: trained on other data settings than {sources[0]} (extra differs)")
+        state = payload["state_dict"]
+        if state.keys() != sums.keys() or any(state[k].shape != sums[k].shape for k in sums):
+            raise UserError(f"{path}: its parameters differ from {sources[0]}'s in names or shapes")
+        for key, value in state.items():
+            if value.is_floating_point():
+                sums[key] = sums[key] + value.double()
+            elif not torch.equal(value, sums[key]):
+                raise UserError(f"{path}: its {key!r} (not a float tensor) differs from {sources[0]}'s")
+    count = len(sources)
+    state_dict = {
+        k: (v / count).to(base["state_dict"][k].dtype) if v.is_floating_point() else v for k, v in sums.items()
+    }
+    cls = model_class_or_error(sources[0], base["predictor"])
+    try:  # the result must load as load_predictor will load it
+        cls.from_config(base["config"], base.get("extra", {})).load_state_dict(state_dict)
+    except (UserError, KeyError, TypeError, ValueError, RuntimeError) as exc:
+        raise UserError(f"{sources[0]}: {exc}") from None
+    versions = [first[1]] + [version for _, version in rest]
+    meta = {**base.get("meta", {}), "average": {"sources": [str(p) for p in sources], "from_versions": versions}}
+    return save_checkpoint(target, base["predictor"], base["config"], state_dict, base.get("extra", {}), meta)

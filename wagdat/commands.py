@@ -13,7 +13,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     """Add ``train`` and ``evaluate`` to the root app, and the ``pedestrians`` and ``checkpoint`` groups."""
     peds = typer.Typer(help="ETH/UCY: train the leave-one-scene-out folds, evaluate them (Table 1).")
     app.add_typer(peds, name="pedestrians", no_args_is_help=True)
-    ckpt = typer.Typer(help="Trained checkpoints: change how they sample, without retraining.")
+    ckpt = typer.Typer(help="Trained checkpoints: change how they sample, average fine-tunes, without retraining.")
     app.add_typer(ckpt, name="checkpoint", no_args_is_help=True)
 
     @ckpt.command("sampling")
@@ -49,6 +49,17 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         latent = load_predictor(out).config.latent  # type: ignore[attr-defined]
         setting = ", ".join(f"{k} {getattr(latent, k)!r}" for k in SAMPLING_KEYS)
         typer.echo(f"wrote {out} (version {version}, {setting}, from {source})")
+
+    @ckpt.command("average")
+    def checkpoint_average(
+        sources: list[Path] = typer.Argument(..., help="Two or more fine-tunes of one model (same architecture)."),
+        out: Path = typer.Option(..., "--out", help="Where the averaged checkpoint goes."),
+    ) -> None:
+        """Average the weights of fine-tunes of one model (a "model soup"); the first's config and sampling stay."""
+        from wagdat.checkpoint import average_checkpoints
+
+        version = average_checkpoints(list(sources), out)
+        typer.echo(f"wrote {out} (version {version}, the mean of {len(sources)} checkpoints' weights)")
 
     @peds.command("train")
     def pedestrians_train(

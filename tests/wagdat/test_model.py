@@ -578,6 +578,46 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
     assert not (tmp_path / "bad.pt").exists()
 
 
+def test_checkpoint_average_command_writes_the_mean_of_the_weights(tmp_path, capsys) -> None:
+    a = _model()
+    b = _model(loss={"alpha": 0.1}, latent={"sample_noise": "sobol"})  # training and sampling keys may differ
+    with torch.no_grad():
+        for p in b.parameters():
+            p.add_(torch.randn_like(p))
+    save_model(tmp_path / "a.pt", "wagdat", a)
+    save_model(tmp_path / "b.pt", "wagdat", b)
+    argv = ("checkpoint", "average", str(tmp_path / "a.pt"), str(tmp_path / "b.pt"), "--out", str(tmp_path / "s.pt"))
+    assert _cli(*argv) == 0
+    assert "the mean of 2 checkpoints" in capsys.readouterr().out
+    soup = load_predictor(tmp_path / "s.pt")
+    assert isinstance(soup, SocialWaGDAT)
+    for key, value in soup.state_dict().items():
+        torch.testing.assert_close(value, (a.state_dict()[key] + b.state_dict()[key]) / 2)
+    assert soup.config == a.config  # the first's config, its sampling and loss weights included
+    batch = _batch()
+    assert bool(_seeded(soup, batch).isfinite().all())
+    versions = [load_predictor(tmp_path / n).info.version for n in ("a.pt", "b.pt")]
+    meta = torch.load(tmp_path / "s.pt", weights_only=True)["meta"]["average"]
+    assert meta == {"sources": [str(tmp_path / "a.pt"), str(tmp_path / "b.pt")], "from_versions": versions}
+    # Bad input: a clear one-line error, exit 2, nothing written.
+    save_model(tmp_path / "wide.pt", "wagdat", _model(latent={"latent_dim": 8}))
+    save_model(tmp_path / "bounds.pt", "wagdat", _model(decoder={"max_accel_mps2": 2.0}))
+    payload = torch.load(tmp_path / "a.pt", weights_only=True)
+    torch.save({**payload, "predictor": "mm-mlp"}, tmp_path / "other.pt")
+    capsys.readouterr()
+    for names, message in (
+        (("a.pt",), "at least two checkpoints"),
+        (("a.pt", "wide.pt"), "model config differs"),
+        (("a.pt", "bounds.pt"), "model config differs"),
+        (("a.pt", "other.pt"), "'mm-mlp' checkpoint"),
+        (("a.pt", "missing.pt"), "checkpoint not found"),
+    ):
+        paths = [str(tmp_path / n) for n in names]
+        assert _cli("checkpoint", "average", *paths, "--out", str(tmp_path / "bad.pt")) == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "bad.pt").exists()
+
+
 def test_progress_order_pairs_the_agents_samples_by_distance_and_keeps_each_set(tmp_path) -> None:
     batch = _batch()
     agent = batch.agent_mask.bool()
