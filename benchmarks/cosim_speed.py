@@ -22,6 +22,7 @@ import argparse
 import contextlib
 import json
 import logging
+import os
 import sys
 import tempfile
 import time
@@ -81,6 +82,8 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"--workers: at least one count >= 1, got {args.workers!r}")
     if args.service_url and (workers != [1] or args.model_dir is not None):
         raise SystemExit("--workers and --model-dir apply to the service started here, not to --service-url")
+    if not args.service_url and "WAGDAT_WORKERS" in os.environ:  # serve() would let it win over --workers
+        raise SystemExit("WAGDAT_WORKERS is set: unset it and give --workers for the service started here")
 
     def run(url: str, select: str | None) -> dict:
         config = CosimConfig(
@@ -120,15 +123,18 @@ def main(argv: list[str] | None = None) -> int:
     bare = bare_sumo(args.scenario, args.seed, sim_s, round(args.period / 0.1), 0.1)
     figures = [report(args, res, select, bare, w) for w, select, res in runs]
     if len(runs) > 1:
-        side = ", ".join(
-            " ".join(x for x in (f"{f['workers']} workers" if f["workers"] else "", f["sample_select"] or "") if x)
-            + f" {f['rtf']:.1f}x"
-            for f in figures
-        )
+        side = ", ".join(_label(f) for f in figures)
         print(f"real-time factors side by side (run order): {side}")
     if args.json:
         args.json.write_text(json.dumps(figures if len(figures) > 1 else figures[0]))
     return 0 if all(f["rtf"] >= TARGET_RTF for f in figures) else 1
+
+
+def _label(figures: dict) -> str:
+    """One run in the side-by-side line: its worker count and sample selection where set, its real-time factor."""
+    parts = [f"{figures['workers']} workers"] if figures["workers"] else []
+    parts += [figures["sample_select"]] if figures["sample_select"] else []
+    return " ".join([*parts, f"{figures['rtf']:.1f}x"])
 
 
 def report(args: argparse.Namespace, res: dict, select: str | None, bare: float, workers: int | None) -> dict:

@@ -110,22 +110,29 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
 def load_predictor(path: str | os.PathLike) -> Predictor:
     """Rebuild the trained predictor stored at ``path`` (in eval mode, its ``info.version`` the content hash)."""
     payload, version = read_checkpoint(path)
-    cls = model_class_or_error(path, payload["predictor"])
-    try:
-        model = cls.from_config(payload["config"], payload.get("extra", {}))
-        model.load_state_dict(payload["state_dict"])
-    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
-        raise UserError(f"{path}: checkpoint does not match model {payload['predictor']!r} ({exc})") from None
+    name = payload["predictor"]
+    model = build_model(path, name, payload["config"], payload.get("extra", {}), payload["state_dict"])
     model.eval()
     model.info = dataclasses.replace(model.info, version=version)
     return model
 
 
-def model_class_or_error(path: str | os.PathLike, name: str) -> type:
+def build_model(
+    path: str | os.PathLike, name: str, config: dict[str, Any], extra: dict[str, Any], state_dict: dict[str, Any]
+) -> Any:
+    """The registered model ``name`` built from ``config`` and ``extra`` with ``state_dict`` loaded, as
+    ``load_predictor`` loads it; a config that does not build or weights that do not fit are a ``UserError``
+    naming ``path``."""
     try:
-        return model_class(name)
+        cls = model_class(name)
     except UserError as exc:
         raise UserError(f"{path}: {exc}") from None
+    try:
+        model = cls.from_config(config, extra)
+        model.load_state_dict(state_dict)
+    except (UserError, KeyError, TypeError, ValueError, RuntimeError) as exc:
+        raise UserError(f"{path}: checkpoint does not match model {name!r} ({exc})") from None
+    return model
 
 
 def save_model(path: str | os.PathLike, name: str, model: Any, meta: dict[str, Any] | None = None) -> str:
@@ -165,11 +172,7 @@ def set_sampling(
         if value is not None:
             latent[key] = value
     config = {**payload["config"], "latent": latent}
-    cls = model_class_or_error(source, "wagdat")
-    try:  # the new config must build and take the weights, as load_predictor will
-        cls.from_config(config, payload.get("extra", {})).load_state_dict(payload["state_dict"])
-    except (UserError, KeyError, TypeError, ValueError, RuntimeError) as exc:
-        raise UserError(f"{source}: {exc}") from None
+    build_model(source, "wagdat", config, payload.get("extra", {}), payload["state_dict"])  # as it will load
     setting = {k: latent[k] for k in SAMPLING_KEYS if k in latent}
     meta = {**payload.get("meta", {}), "sampling": {"from_version": version, **setting}}
     return save_checkpoint(target, "wagdat", config, payload["state_dict"], payload.get("extra", {}), meta)
@@ -229,11 +232,7 @@ def average_checkpoints(sources: list[str | os.PathLike], target: str | os.PathL
     state_dict = {
         k: (v / count).to(base["state_dict"][k].dtype) if v.is_floating_point() else v for k, v in sums.items()
     }
-    cls = model_class_or_error(sources[0], base["predictor"])
-    try:  # the result must load as load_predictor will load it
-        cls.from_config(base["config"], base.get("extra", {})).load_state_dict(state_dict)
-    except (UserError, KeyError, TypeError, ValueError, RuntimeError) as exc:
-        raise UserError(f"{sources[0]}: {exc}") from None
+    build_model(sources[0], base["predictor"], base["config"], base.get("extra", {}), state_dict)  # as it will load
     versions = [first[1]] + [version for _, version in rest]
     meta = {**base.get("meta", {}), "average": {"sources": [str(p) for p in sources], "from_versions": versions}}
     return save_checkpoint(target, base["predictor"], base["config"], state_dict, base.get("extra", {}), meta)
