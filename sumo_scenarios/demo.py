@@ -117,7 +117,10 @@ def serve(
 
 
 def stop(proc: subprocess.Popen) -> None:
-    """SIGTERM ``proc`` (graceful shutdown), SIGKILL it if it outlives ``STOP_TIMEOUT_S``."""
+    """SIGTERM ``proc`` (graceful shutdown), SIGKILL it if it outlives ``STOP_TIMEOUT_S``, then SIGKILL what is
+    left of its process group (its own session, ``serve``): a worker that outlived the supervisor, or
+    multiprocessing's resource tracker, which ignores SIGTERM and was seen still running for up to ~1 s after a
+    clean shutdown with two workers. A process that had already exited is left as it is."""
     if proc.poll() is not None:
         return
     with contextlib.suppress(ProcessLookupError):
@@ -125,12 +128,11 @@ def stop(proc: subprocess.Popen) -> None:
     try:
         proc.wait(STOP_TIMEOUT_S)
     except subprocess.TimeoutExpired:
-        # The whole group: with several workers the supervisor's children would outlive it.
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(proc.pid, signal.SIGKILL)
         with contextlib.suppress(ProcessLookupError):
             proc.kill()
         proc.wait(5)
+    with contextlib.suppress(ProcessLookupError, PermissionError):
+        os.killpg(proc.pid, signal.SIGKILL)
 
 
 def choose_models(wanted: Sequence[str], served: Sequence[str]) -> tuple[str, ...]:
