@@ -348,6 +348,10 @@ class LossConfig:
             (the winner's cross-entropy sits at log 20, validation minADE_20 0.29 against 0.23 after 2 epochs).
         point_weight: weight of the point head's ADE (``latent.point_head``; its gradient reaches the head alone)
             or of the point latent's (``latent.point_latent``).
+        kl_free_bits: "free bits" (Kingma et al. 2016): the KL term becomes ``sum_d max(kl_free_bits,
+            mean_batch KL_d)`` over the latent's dimensions d, so a dimension whose posterior carries less than
+            this many nats gets no pull towards the prior (0, the default: the plain KL). A single-Gaussian
+            prior only (``latent.prior`` ``"standard"`` or ``"history"``).
     """
 
     gamma: float = 1.0
@@ -361,12 +365,22 @@ class LossConfig:
     mode_assignment: Literal["posterior", "winner"] = "posterior"
     point_weight: float = 1.0
     variety_noise: SampleNoise = "random"
+    kl_free_bits: float = 0.0
 
     def __post_init__(self) -> None:
         _choice("loss.variety_distance", self.variety_distance, ("squared", "euclidean"))
         _choice("loss.variety_noise", self.variety_noise, SAMPLE_NOISES)
         _choice("loss.mode_assignment", self.mode_assignment, ("posterior", "winner"))
-        names = ("gamma", "alpha", "beta", "variety_weight", "variety_final_weight", "mode_weight", "point_weight")
+        names = (
+            "gamma",
+            "alpha",
+            "beta",
+            "variety_weight",
+            "variety_final_weight",
+            "mode_weight",
+            "point_weight",
+            "kl_free_bits",
+        )
         for name in names:
             _non_negative(f"loss.{name}", getattr(self, name))
         if not isinstance(self.variety_samples, int) or self.variety_samples < 1:
@@ -405,6 +419,8 @@ class ModelConfig:
                 raise ValueError(f"{name} must be a {cls.__name__}, got {type(getattr(self, name)).__name__}")
         if self.latent.point_head and self.loss.variety_weight <= 0:
             raise ValueError("latent.point_head trains on the variety term's samples: loss.variety_weight must be > 0")
+        if self.loss.kl_free_bits > 0 and self.latent.prior == "modes":
+            raise ValueError("loss.kl_free_bits needs a single-Gaussian prior (latent.prior 'standard' or 'history')")
 
     # Derived switches: the variant is the single source of truth.
     @property

@@ -492,7 +492,8 @@ class SocialWaGDAT(nn.Module):
         + point_weight * point`` where
         ``l2`` is the mean squared position error (m^2) of the posterior sample over valid future steps, ``kl``
         the mean KL(q || p) per agent (nats; for the mixture prior its upper bound ``KL(q || p_c) - log pi_c``
-        with c the mode nearest the posterior or the variety term's winner, ``loss.mode_assignment``), ``mmd``
+        with c the mode nearest the posterior or the variety term's winner, ``loss.mode_assignment``; with
+        ``loss.kl_free_bits`` the floored sum over dimensions of their mean over the agents), ``mmd``
         between the batch's posterior and prior samples, ``variety`` the best-of-K_train error of prior samples
         (``loss.variety_distance``, plus ``loss.variety_final_weight`` times the last step's; 0 when disabled),
         ``mode_ce`` the cross-entropy of the mode weights against the winning sample's mode (mixture prior only,
@@ -534,7 +535,13 @@ class SocialWaGDAT(nn.Module):
             z_q = reparameterize(mean_q, logvar_q, torch.randn_like(mean_q))  # [M, Z]
             if c == 1:
                 mean_p, logvar_p = means_p[:, 0], logvars_p[:, 0]
-                kl = kl_diag_gaussians(mean_q, logvar_q, mean_p, logvar_p).mean()
+                if cfg.loss.kl_free_bits > 0:  # per dimension, averaged over the agents, floored
+                    kl_d = kl_diag_gaussians(
+                        mean_q[..., None], logvar_q[..., None], mean_p[..., None], logvar_p[..., None]
+                    )
+                    kl = kl_d.mean(0).clamp(min=cfg.loss.kl_free_bits).sum()
+                else:
+                    kl = kl_diag_gaussians(mean_q, logvar_q, mean_p, logvar_p).mean()
             else:
                 # KL(q || sum_c pi_c p_c) <= min_c KL(q || p_c) - log pi_c: the mode nearest the posterior.
                 log_pi = F.log_softmax(logits_p, dim=-1)

@@ -77,6 +77,10 @@ class ModelSection:
             raise ValueError("name: must be a non-empty string (a registered model name)")
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 @dataclass(frozen=True)
 class TrainSettings:
     """``[train]``: the optimisation schedule.
@@ -110,6 +114,9 @@ class TrainSettings:
             every batch mixes the sources in their shares (the vehicle config: by raw size most SUMO batches hold
             one network). ``False`` (default): by raw size, which on ETH/UCY keeps the crowds together (8x
             cheaper steps than mixing them into every batch, measured on the eth fold).
+        source_weights: visits per epoch of each scene of a source (network or scene name -> weight, TOML
+            ``{ highway_ramp = 2.0 }``; unnamed sources 1), to train more on one network; a fraction is a chance
+            per scene and epoch. Needs bucketing (``bucket_pool_batches > 0``).
     """
 
     lr: float = 1e-3
@@ -131,8 +138,15 @@ class TrainSettings:
     bucket_mix_sources: bool = False
     train_only: tuple[str, ...] = ()
     select: Literal["min_ade", "ade_1"] = "min_ade"
+    source_weights: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        weights = self.source_weights
+        if not all(isinstance(k, str) and _is_number(v) and v >= 0 for k, v in weights.items()):
+            raise ValueError(f"source_weights: must map source names to numbers >= 0, got {weights!r}")
+        object.__setattr__(self, "source_weights", {k: float(v) for k, v in weights.items()})
+        if self.source_weights and self.bucket_pool_batches == 0:
+            raise ValueError("source_weights: needs bucket_pool_batches > 0")
         if isinstance(self.train_only, str) or not all(isinstance(p, str) and p for p in self.train_only):
             raise ValueError(f"train_only: must be a list of parameter-name prefixes, got {self.train_only!r}")
         object.__setattr__(self, "train_only", tuple(self.train_only))
@@ -602,6 +616,22 @@ def _scene_sources(dataset: torch.utils.data.Dataset) -> np.ndarray | None:
     return _per_scene(dataset, lambda scenes: getattr(scenes, "source_id", None))
 
 
+def _scene_weights(dataset: torch.utils.data.Dataset, weights: Mapping[str, float], where: str) -> np.ndarray:
+    """Each scene's ``[train] source_weights`` entry (1 for a source it does not name)."""
+    inner = dataset
+    while isinstance(inner, torch.utils.data.Subset):
+        inner = inner.dataset
+    names = tuple(getattr(getattr(inner, "scenes", None), "sources", ()))
+    ids = _scene_sources(dataset)
+    unknown = sorted(set(weights) - set(names))
+    if ids is None or unknown:
+        raise UserError(
+            f"{where}: [train] source_weights names {', '.join(unknown) or 'sources'} that the training split "
+            f"does not have (its sources: {', '.join(names) or 'none'})"
+        )
+    return np.array([weights.get(name, 1.0) for name in names], dtype=np.float64)[ids]
+
+
 def _make_loader(
     dataset: torch.utils.data.Dataset,
     collate: Any,
@@ -612,6 +642,7 @@ def _make_loader(
     num_workers: int,
     bucket_pool_batches: int = 0,
     bucket_mix_sources: bool = False,
+    weights: np.ndarray | None = None,
 ) -> tuple[torch.utils.data.DataLoader, Any]:
     generator = torch.Generator().manual_seed(seed)
     sizes = _scene_sizes(dataset) if shuffle and bucket_pool_batches > 0 else None
@@ -620,7 +651,7 @@ def _make_loader(
 
         groups = _scene_sources(dataset) if bucket_mix_sources else None
         batch_sampler = SizeBucketBatchSampler(
-            sizes, batch_size, True, seed, bucket_pool_batches, dist.rank, dist.world_size, groups
+            sizes, batch_size, True, seed, bucket_pool_batches, dist.rank, dist.world_size, groups, weights
         )
         loader = torch.utils.data.DataLoader(
             dataset, batch_sampler=batch_sampler, collate_fn=collate, num_workers=num_workers, generator=generator
@@ -813,6 +844,7 @@ def train(
         settings.num_workers,
         settings.bucket_pool_batches,
         settings.bucket_mix_sources,
+        _scene_weights(train_ds, settings.source_weights, where) if settings.source_weights else None,
     )
     val_loader, _ = _make_loader(val_ds, val_collate, settings.batch_size, False, settings.seed, dist, 0)
 

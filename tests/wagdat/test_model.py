@@ -199,6 +199,27 @@ def test_mixture_kl_bound_takes_the_nearest_or_the_winning_mode() -> None:
     assert kl["winner"] > kl["posterior"] > 0  # the minimum over modes is below the winner's (3 random modes)
 
 
+def test_free_bits_floor_each_dimension_and_stop_its_pull() -> None:
+    batch = _batch()
+    plain = _model("T").train()
+    torch.manual_seed(5)
+    kl_plain = plain.training_loss(batch)["kl"]
+    floor = 0.5
+    free = _model("T", loss={"kl_free_bits": floor}).train()
+    torch.manual_seed(5)
+    kl_free = free.training_loss(batch)["kl"]
+    dims = free.config.latent.latent_dim
+    # A fresh model's posterior and prior sit close: most dimensions carry less than the floor.
+    assert float(kl_plain.detach()) < floor * dims <= float(kl_free.detach())
+    kl_free.backward()
+    flat = [p.grad for p in free.posterior.parameters() if p.grad is not None and bool(p.grad.abs().sum() > 0)]
+    kl_plain.backward()
+    pulled = [p.grad for p in plain.posterior.parameters() if p.grad is not None and bool(p.grad.abs().sum() > 0)]
+    assert pulled and len(flat) < len(pulled)  # the floored dimensions send no gradient
+    with pytest.raises(UserError, match="kl_free_bits needs a single-Gaussian prior"):
+        _model("T", latent=MODES["latent"], loss={"kl_free_bits": 0.1})
+
+
 def test_mixture_prior_samples_visit_the_modes_by_weight() -> None:
     model = _model("T", **MODES)
     head = model.prior.net[-1]

@@ -209,6 +209,9 @@ def test_config_round_trip_and_overrides(tmp_path: Path) -> None:
         ('[model]\nname = "x"\n[train]\nlr = -1.0\n', "lr: must be > 0"),
         ('[model]\nname = "x"\n[train]\nbatch_size = "big"\n', "batch_size must be int"),
         ('[model]\nname = "x"\n[train]\ncontext_dropout = 1.5\n', "context_dropout"),
+        ('[model]\nname = "x"\n[train]\nsource_weights = { a = -1 }\n', "source_weights: must map"),
+        ('[model]\nname = "x"\n[train]\nsource_weights = [1]\n', "source_weights must be dict"),
+        ('[model]\nname = "x"\n[train]\nbucket_pool_batches = 0\nsource_weights = { a = 2 }\n', "needs bucket"),
         ('[model]\nname = "x"\n[data]\ncontext = "maybe"\n', "context"),
         ("[train]\nlr = 0.1\n", "missing [model]"),
         ("[model]\nhidden = 3\n", "needs a 'name'"),
@@ -413,6 +416,21 @@ def test_mixed_buckets_hold_every_network(dataset: Path) -> None:
             assert all(len(set(sources[b])) == 2 for b in batches if len(b) == 8)
         else:
             assert sampler.groups is None
+
+
+def test_source_weights_train_more_on_the_named_network(dataset: Path) -> None:
+    from wagdat.train import DistInfo, _make_loader, _scene_weights, make_torch_dataset, open_dataset
+
+    train_split = open_dataset(dataset).split("train")
+    ds = make_torch_dataset(train_split)
+    first, sources = train_split.sources[0], np.asarray(train_split.source_id)
+    weights = _scene_weights(ds, {first: 3.0}, "cfg")
+    assert np.array_equal(weights, np.where(sources == 0, 3.0, 1.0))
+    _, sampler = _make_loader(ds, None, 8, True, 0, DistInfo(), 0, 50, True, weights)
+    visits = np.bincount([i for b in sampler for i in b], minlength=len(ds))
+    assert np.array_equal(visits, np.where(sources == 0, 3, 1))
+    with pytest.raises(UserError, match=r"names nowhere .*its sources: " + ", ".join(train_split.sources)):
+        _scene_weights(ds, {"nowhere": 2.0}, "cfg")
 
 
 # --- bad input --------------------------------------------------------------------------------------------------

@@ -17,6 +17,9 @@ Measured with ``padded_pairs`` over one epoch of each sampler: the padded pair c
 per batch, and 2.3x on the SUMO training split at 16 (28.2 -> 12.3 million pairs per epoch; with the networks as
 groups 20.3 million, and the largest network's share of a batch 0.38 on average against 0.74 by raw size).
 
+With ``weights`` (one per scene, ``[train] source_weights``) an epoch visits scene i ``floor(w_i)`` times plus once
+more with probability ``w_i - floor(w_i)``, drawn afresh each epoch (weight 1: once, as without weights).
+
 Under DistributedDataParallel every rank draws the same batch order (same seed and epoch) and takes batches
 ``rank, rank + world, ...`` of it, truncated to the same count on every rank.
 """
@@ -41,6 +44,8 @@ class SizeBucketBatchSampler(torch.utils.data.Sampler[list[int]]):
         rank, world_size: this process's share under DDP.
         groups: optional group label per dataset index (e.g. the network); batches then mix the groups in
             their shares of each pool, sorted by size within each group (module docstring).
+        weights: optional visits per epoch of each dataset index (non-negative, expected value; module
+            docstring); shuffled orders only.
     """
 
     def __init__(
@@ -53,6 +58,7 @@ class SizeBucketBatchSampler(torch.utils.data.Sampler[list[int]]):
         rank: int = 0,
         world_size: int = 1,
         groups: Sequence[int] | np.ndarray | None = None,
+        weights: Sequence[float] | np.ndarray | None = None,
     ) -> None:
         if batch_size < 1 or pool_batches < 1:
             raise ValueError(f"batch_size and pool_batches must be >= 1, got {batch_size}, {pool_batches}")
@@ -62,6 +68,12 @@ class SizeBucketBatchSampler(torch.utils.data.Sampler[list[int]]):
         self.groups = None if groups is None else np.asarray(groups, dtype=np.int64)
         if self.groups is not None and self.groups.shape != self.sizes.shape:
             raise ValueError(f"groups has {self.groups.shape} entries for {self.sizes.shape} scenes")
+        self.weights = None if weights is None else np.asarray(weights, dtype=np.float64)
+        if self.weights is not None:
+            if self.weights.shape != self.sizes.shape:
+                raise ValueError(f"weights has {self.weights.shape} entries for {self.sizes.shape} scenes")
+            if not (np.isfinite(self.weights).all() and (self.weights >= 0).all()):
+                raise ValueError("weights must be finite and >= 0")
         self.batch_size, self.shuffle, self.seed = batch_size, shuffle, seed
         self.pool_batches, self.rank, self.world_size = pool_batches, rank, world_size
         self.epoch = 0
@@ -74,7 +86,13 @@ class SizeBucketBatchSampler(torch.utils.data.Sampler[list[int]]):
         if not self.shuffle:
             return [list(range(i, min(i + self.batch_size, n))) for i in range(0, n, self.batch_size)]
         rng = np.random.default_rng([self.seed, self.epoch])
-        order = rng.permutation(n)
+        if self.weights is None:
+            order = rng.permutation(n)
+        else:
+            whole = np.floor(self.weights)
+            visits = whole.astype(np.int64) + (rng.random(n) < self.weights - whole)
+            order = rng.permutation(np.repeat(np.arange(n), visits))
+        n = len(order)
         pool = self.batch_size * self.pool_batches
         batches: list[list[int]] = []
         for start in range(0, n, pool):

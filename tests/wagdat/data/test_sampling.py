@@ -44,7 +44,31 @@ def test_no_shuffle_keeps_the_order() -> None:
     assert list(SizeBucketBatchSampler([3, 1, 2, 5, 4], 2, shuffle=False)) == [[0, 1], [2, 3], [4]]
 
 
-@pytest.mark.parametrize("kwargs", [{"batch_size": 0}, {"pool_batches": 0}, {"rank": 2, "world_size": 2}])
+def test_weights_set_the_visits_per_epoch() -> None:
+    sizes = _sizes(400)
+    weights = np.where(np.arange(400) < 100, 2.0, np.where(np.arange(400) < 200, 0.0, 0.5))
+    sampler = SizeBucketBatchSampler(sizes, 16, seed=4, weights=weights)
+    visits = np.zeros(400, dtype=np.int64)
+    for epoch in range(40):
+        sampler.set_epoch(epoch)
+        for batch in sampler:
+            np.add.at(visits, batch, 1)
+    assert (visits[:100] == 80).all() and (visits[100:200] == 0).all()  # whole weights: exactly so often
+    assert 0.45 < visits[200:].mean() / 40 < 0.55 and len(set(visits[200:])) > 5  # a fraction: a chance
+    assert len(SizeBucketBatchSampler(sizes, 16, weights=np.ones(400))) == len(SizeBucketBatchSampler(sizes, 16))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"batch_size": 0},
+        {"pool_batches": 0},
+        {"rank": 2, "world_size": 2},
+        {"weights": [1.0]},
+        {"weights": [1.0, -0.5]},
+        {"weights": [1.0, float("nan")]},
+    ],
+)
 def test_bad_arguments(kwargs: dict) -> None:
     with pytest.raises(ValueError):
         SizeBucketBatchSampler([1, 2], **{"batch_size": 2, **kwargs})
