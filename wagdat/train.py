@@ -142,7 +142,9 @@ class TrainSettings:
 
     def __post_init__(self) -> None:
         weights = self.source_weights
-        if not all(isinstance(k, str) and _is_number(v) and v >= 0 for k, v in weights.items()):
+        if not isinstance(weights, Mapping) or not all(
+            isinstance(k, str) and _is_number(v) and v >= 0 for k, v in weights.items()
+        ):
             raise ValueError(f"source_weights: must map source names to numbers >= 0, got {weights!r}")
         object.__setattr__(self, "source_weights", {k: float(v) for k, v in weights.items()})
         if self.source_weights and self.bucket_pool_batches == 0:
