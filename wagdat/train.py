@@ -117,6 +117,8 @@ class TrainSettings:
         source_weights: visits per epoch of each scene of a source (network or scene name -> weight, TOML
             ``{ highway_ramp = 2.0 }``; unnamed sources 1), to train more on one network; a fraction is a chance
             per scene and epoch. Needs bucketing (``bucket_pool_batches > 0``).
+        keep_epochs: also write every epoch's weights as ``epoch_NNN.pt`` beside ``last.pt`` (ingredients for
+            ``wagdat checkpoint average`` over epochs; ~4 MB each for the vehicle model).
     """
 
     lr: float = 1e-3
@@ -139,6 +141,7 @@ class TrainSettings:
     train_only: tuple[str, ...] = ()
     select: Literal["min_ade", "ade_1"] = "min_ade"
     source_weights: dict[str, float] = field(default_factory=dict)
+    keep_epochs: bool = False
 
     def __post_init__(self) -> None:
         weights = self.source_weights
@@ -989,6 +992,8 @@ def train(
                 "device": str(dev),
             }
             save_model(out_dir / LAST_FILE, config.model.name, model, meta)
+            if settings.keep_epochs:
+                save_model(out_dir / f"epoch_{epoch:03d}.pt", config.model.name, model, meta)
             if improved or not (out_dir / BEST_FILE).exists():
                 save_model(out_dir / BEST_FILE, config.model.name, model, meta)
             _save_train_state(

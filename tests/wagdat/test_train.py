@@ -298,6 +298,19 @@ def test_train_writes_checkpoints_and_resume_continues(dataset: Path, tmp_path: 
     assert [e["epoch"] for e in history["epochs"]] == [1, 2, 3]
     after = torch.load(out / "last.pt", weights_only=True)
     assert after["meta"]["epochs"] == 3 and not torch.equal(after["state_dict"]["offset"], before)
+    assert not list(out.glob("epoch_*.pt"))  # only with [train] keep_epochs
+
+
+def test_keep_epochs_writes_every_epoch(dataset: Path, tmp_path: Path) -> None:
+    cfg = write_config(tmp_path / "c.toml", train="lr = 0.05\nkeep_epochs = true")
+    out = tmp_path / "run"
+    assert run_cli(["train", "--dataset", str(dataset), "--config", str(cfg), "--out", str(out)]) == 0
+    assert sorted(f.name for f in out.glob("epoch_*.pt")) == ["epoch_001.pt", "epoch_002.pt"]
+    first, second = (torch.load(out / f"epoch_00{i}.pt", weights_only=True) for i in (1, 2))
+    last = torch.load(out / "last.pt", weights_only=True)
+    assert first["meta"]["epochs"] == 1 and second["meta"]["epochs"] == 2
+    assert torch.equal(second["state_dict"]["offset"], last["state_dict"]["offset"])
+    assert not torch.equal(first["state_dict"]["offset"], second["state_dict"]["offset"])
 
 
 def test_resume_with_a_new_config_takes_its_learning_rate(dataset: Path, tmp_path: Path) -> None:
