@@ -78,7 +78,8 @@ class ModelSection:
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+    """A finite int or float, not a bool."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -148,7 +149,7 @@ class TrainSettings:
         if not isinstance(weights, Mapping) or not all(
             isinstance(k, str) and _is_number(v) and v >= 0 for k, v in weights.items()
         ):
-            raise ValueError(f"source_weights: must map source names to numbers >= 0, got {weights!r}")
+            raise ValueError(f"source_weights: must map source names to finite numbers >= 0, got {weights!r}")
         object.__setattr__(self, "source_weights", {k: float(v) for k, v in weights.items()})
         if self.source_weights and self.bucket_pool_batches == 0:
             raise ValueError("source_weights: needs bucket_pool_batches > 0")
@@ -623,18 +624,17 @@ def _scene_sources(dataset: torch.utils.data.Dataset) -> np.ndarray | None:
 
 def _scene_weights(dataset: torch.utils.data.Dataset, weights: Mapping[str, float], where: str) -> np.ndarray:
     """Each scene's ``[train] source_weights`` entry (1 for a source it does not name)."""
-    inner = dataset
-    while isinstance(inner, torch.utils.data.Subset):
-        inner = inner.dataset
-    names = tuple(getattr(getattr(inner, "scenes", None), "sources", ()))
-    ids = _scene_sources(dataset)
-    unknown = sorted(set(weights) - set(names))
-    if ids is None or unknown:
+    names = _per_scene(dataset, lambda scenes: np.asarray(scenes.sources)[scenes.source_id])
+    if names is None:
+        raise UserError(f"{where}: [train] source_weights: the training split names no sources")
+    known = list(dict.fromkeys(names.tolist()))
+    unknown = sorted(set(weights) - set(known))
+    if unknown:
         raise UserError(
-            f"{where}: [train] source_weights names {', '.join(unknown) or 'sources'} that the training split "
-            f"does not have (its sources: {', '.join(names) or 'none'})"
+            f"{where}: [train] source_weights names {', '.join(unknown)} that the training split does not have "
+            f"(its sources: {', '.join(known)})"
         )
-    return np.array([weights.get(name, 1.0) for name in names], dtype=np.float64)[ids]
+    return np.array([weights.get(name, 1.0) for name in names.tolist()], dtype=np.float64)
 
 
 def _make_loader(
