@@ -243,15 +243,13 @@ class TrainConfig:
 
     @classmethod
     def from_toml(cls, path: str | os.PathLike) -> TrainConfig:
-        """Read a TOML config file; ``UserError`` names the file if it is missing or malformed."""
-        path = Path(path)
-        if not path.is_file():
-            raise UserError(f"{path}: config file not found")
-        try:
-            raw = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise UserError(f"{path}: not valid TOML ({exc})") from None
-        return cls.from_dict(raw, source=str(path))
+        """Read a TOML config file; ``UserError`` names the file if it is missing or malformed.
+
+        A top-level ``extends = "base.toml"`` (a path relative to the file) reads the base first and lays this
+        file over it: tables merge key by key, every other value (arrays included) replaces the base's. Bases may
+        extend others in turn.
+        """
+        return cls.from_dict(_read_config_toml(Path(path), ()), source=str(path))
 
     def replace_train(self, **changes: Any) -> TrainConfig:
         """A copy with ``[train]`` fields changed (command-line overrides); ``UserError`` on a bad value."""
@@ -260,6 +258,37 @@ class TrainConfig:
             return dataclasses.replace(self, train=dataclasses.replace(self.train, **changes))
         except ValueError as exc:
             raise UserError(f"command line: {exc}") from None
+
+
+def _read_config_toml(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
+    """The raw tables of ``path`` with its ``extends`` chain resolved; ``chain`` holds the files that extend it."""
+    via = "".join(f" (extended by {p})" for p in reversed(chain))
+    if not path.is_file():
+        raise UserError(f"{path}: config file not found{via}")
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path}: not valid TOML ({exc}){via}") from None
+    base_name = raw.pop("extends", None)
+    if base_name is None:
+        return raw
+    if not isinstance(base_name, str) or not base_name:
+        raise UserError(f"{path}: extends must be the path of a base config file, got {base_name!r}")
+    base = path.parent / base_name
+    if base.resolve() in {p.resolve() for p in (*chain, path)}:
+        raise UserError(f"{path}: extends {base_name!r} makes a cycle ({' -> '.join(map(str, (*chain, path, base)))})")
+    return _merge_tables(_read_config_toml(base, (*chain, path)), raw)
+
+
+def _merge_tables(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """``over`` laid over ``base``: tables present in both merge recursively, anything else is replaced."""
+    merged = dict(base)
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = _merge_tables(merged[key], value)
+        else:
+            merged[key] = value
+    return merged
 
 
 def _section(raw: Mapping[str, Any], name: str, source: str) -> Mapping[str, Any]:

@@ -216,6 +216,9 @@ def test_config_round_trip_and_overrides(tmp_path: Path) -> None:
         ("[train]\nlr = 0.1\n", "missing [model]"),
         ("[model]\nhidden = 3\n", "needs a 'name'"),
         ("[model\nname=", "not valid TOML"),
+        ('extends = "nowhere.toml"\n', "nowhere.toml: config file not found (extended by"),
+        ('extends = "bad.toml"\n', "makes a cycle"),
+        ("extends = 3\n", "extends must be the path of a base config file"),
     ],
 )
 def test_config_errors_name_file_and_key(tmp_path: Path, body: str, needle: str) -> None:
@@ -224,6 +227,32 @@ def test_config_errors_name_file_and_key(tmp_path: Path, body: str, needle: str)
     with pytest.raises(UserError) as err:
         TrainConfig.from_toml(path)
     assert str(path) in str(err.value) and needle in str(err.value)
+
+
+def test_config_extends_merges_tables_and_replaces_values(tmp_path: Path) -> None:
+    write_config(tmp_path / "base.toml", model_extra="learn = false", train="seed = 3\nsource_weights = { a = 2.0 }")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "mid.toml").write_text(
+        'extends = "../base.toml"\n[train]\nepochs = 5\nsource_weights = { b = 3.0 }\n'
+    )
+    (tmp_path / "leaf.toml").write_text('extends = "sub/mid.toml"\n[model]\nlearn = true\n[train]\nlr = 0.5\n')
+    cfg = TrainConfig.from_toml(tmp_path / "leaf.toml")
+    assert cfg.model.name == "fake-linear" and cfg.model.options == {"learn": True}
+    assert (cfg.train.epochs, cfg.train.lr, cfg.train.seed, cfg.train.batch_size) == (5, 0.5, 3, 8)
+    assert cfg.train.source_weights == {"a": 2.0, "b": 3.0}  # tables merge key by key
+    assert "extends" not in cfg.to_dict() and TrainConfig.from_dict(cfg.to_dict()) == cfg
+
+
+def test_phase_10_configs_are_phase_9s_with_their_changes() -> None:
+    base = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft9_euclidean.toml")
+    sq = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft13_sq.toml")
+    assert (sq.train.lr, sq.train.seed, sq.model.options["loss"]["variety_distance"]) == (6.25e-5, 28, "squared")
+    assert sq.model.options["loss"]["kl_free_bits"] == base.model.options["loss"]["kl_free_bits"] == 0.1
+    assert sq.model.options["latent"] == base.model.options["latent"] and sq.data == base.data
+    assert sq.train.keep_epochs and sq.train.source_weights == {}
+    assert sq.replace_train(lr=base.train.lr, seed=base.train.seed).train == base.train
+    hr = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft12_hr_sq.toml")
+    assert hr.train.source_weights == {"highway_ramp": 2.0} and hr.model.options["loss"]["variety_weight"] == 2.0
 
 
 def test_shipped_configs_parse_and_name_registered_models() -> None:
