@@ -247,9 +247,12 @@ class TrainConfig:
 
         A top-level ``extends = "base.toml"`` (a path relative to the file) reads the base first and lays this
         file over it: tables merge key by key, every other value (arrays included) replaces the base's. Bases may
-        extend others in turn.
+        extend others in turn; an error in the merged config names every file of the chain.
         """
-        return cls.from_dict(_read_config_toml(Path(path), ()), source=str(path))
+        bases: list[Path] = []
+        raw = _read_config_toml(Path(path), (), bases)
+        source = str(path) + (f" (extends {' -> '.join(map(str, bases))})" if bases else "")
+        return cls.from_dict(raw, source=source)
 
     def replace_train(self, **changes: Any) -> TrainConfig:
         """A copy with ``[train]`` fields changed (command-line overrides); ``UserError`` on a bad value."""
@@ -260,8 +263,9 @@ class TrainConfig:
             raise UserError(f"command line: {exc}") from None
 
 
-def _read_config_toml(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
-    """The raw tables of ``path`` with its ``extends`` chain resolved; ``chain`` holds the files that extend it."""
+def _read_config_toml(path: Path, chain: tuple[Path, ...], bases: list[Path]) -> dict[str, Any]:
+    """The raw tables of ``path`` with its ``extends`` chain resolved; ``chain`` holds the files that extend it,
+    ``bases`` collects the base files read, nearest first."""
     via = "".join(f" (extended by {p})" for p in reversed(chain))
     if not path.is_file():
         raise UserError(f"{path}: config file not found{via}")
@@ -275,9 +279,10 @@ def _read_config_toml(path: Path, chain: tuple[Path, ...]) -> dict[str, Any]:
     if not isinstance(base_name, str) or not base_name:
         raise UserError(f"{path}: extends must be the path of a base config file, got {base_name!r}")
     base = path.parent / base_name
+    bases.append(base)
     if base.resolve() in {p.resolve() for p in (*chain, path)}:
         raise UserError(f"{path}: extends {base_name!r} makes a cycle ({' -> '.join(map(str, (*chain, path, base)))})")
-    return _merge_tables(_read_config_toml(base, (*chain, path)), raw)
+    return _merge_tables(_read_config_toml(base, (*chain, path), bases), raw)
 
 
 def _merge_tables(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:

@@ -241,6 +241,9 @@ def test_config_extends_merges_tables_and_replaces_values(tmp_path: Path) -> Non
     assert (cfg.train.epochs, cfg.train.lr, cfg.train.seed, cfg.train.batch_size) == (5, 0.5, 3, 8)
     assert cfg.train.source_weights == {"a": 2.0, "b": 3.0}  # tables merge key by key
     assert "extends" not in cfg.to_dict() and TrainConfig.from_dict(cfg.to_dict()) == cfg
+    (tmp_path / "typo.toml").write_text('extends = "leaf.toml"\n[train]\nepoch = 3\n')
+    with pytest.raises(UserError, match=r"typo.toml \(extends .*leaf.toml -> .*mid.toml -> .*base.toml\): unknown key"):
+        TrainConfig.from_toml(tmp_path / "typo.toml")
 
 
 def test_phase_10_configs_are_phase_9s_with_their_changes() -> None:
