@@ -148,7 +148,10 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         dataset: Path = typer.Option(..., "--dataset", help="Dataset directory (train/val/test.npz, maps/)."),
         out: Path = typer.Option(..., "--out", help="Output directory: best.pt, last.pt, history.json, loss.png."),
         config: Path | None = typer.Option(
-            None, "--config", help="Training config (TOML). Optional with --resume (the stored one is used)."
+            None,
+            "--config",
+            help='Training config (TOML; a top-level extends = "base.toml" starts from another). '
+            "Optional with --resume (the stored one is used).",
         ),
         resume: bool = typer.Option(False, "--resume", help="Continue from OUT/last.pt and OUT/train_state.pt."),
         epochs: int | None = typer.Option(None, "--epochs", help="Total epochs (overrides the config epochs)."),
