@@ -18,52 +18,38 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
-from pathlib import Path
 
 import torch
+from validation_scenes import add_scene_arguments, open_scenes
 
 from wagdat import metrics
-from wagdat.checkpoint import load_predictor, read_checkpoint
-from wagdat.evaluate import _metric_inputs, checkpoint_data_settings, network_subsets
+from wagdat.evaluate import _metric_inputs
 from wagdat.model import SocialWaGDAT
 from wagdat.selection import order_by_progress
-from wagdat.train import make_collator, make_torch_dataset, open_dataset
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--checkpoint", type=Path, default=Path("models/wagdat.pt"))
-    p.add_argument("--dataset", type=Path, default=Path("data/sumo"))
-    p.add_argument("--split", default="val")
-    p.add_argument("--scenes", type=int, default=96, help="per network (the first ones of the split)")
-    p.add_argument("-k", "--num-samples", type=int, default=20)
-    p.add_argument("--batch-size", type=int, default=8)
+    add_scene_arguments(p, threads=2)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--threads", type=int, default=2)
     args = p.parse_args(argv)
-    torch.set_num_threads(args.threads)
 
-    model = load_predictor(args.checkpoint)
+    scenes = open_scenes(args)
+    model, data = scenes.model, scenes.data
     if isinstance(model, SocialWaGDAT):  # draw here, order below, whatever the checkpoint's own setting
         latent = dataclasses.replace(model.config.latent, sample_order="draw")
         model.config = dataclasses.replace(model.config, latent=latent)
-    payload, _ = read_checkpoint(args.checkpoint)
-    data = open_dataset(args.dataset)
-    split = data.split(args.split)
-    collate = make_collator(data.maps, checkpoint_data_settings(payload), use_context=model.info.uses_context)
     columns = ("as drawn", "by progress", "shuffled")
     print(f"{args.checkpoint}: {args.split} split, first {args.scenes} scenes per network, K = {args.num_samples}")
     print("| network | agent pairs x K | " + " | ".join(columns) + " |")
     print("|---|---|" + "---|" * len(columns))
-    for net, subset in network_subsets(split, args.scenes):
-        loader = torch.utils.data.DataLoader(make_torch_dataset(subset), batch_size=args.batch_size, collate_fn=list)
+    for net, batches in scenes.networks(args.scenes, args.batch_size):
         totals = dict.fromkeys(columns, 0.0)
         pairs = 0
         generator = torch.Generator().manual_seed(args.seed)
         shuffler = torch.Generator().manual_seed(args.seed + 1)  # its own: the draws stay those of a plain run
         start = time.perf_counter()
-        for items in loader:
-            batch = collate(items)
+        for batch in batches:
             samples = model.predict(batch.without_future(), args.num_samples, generator=generator)  # [B,N,K,T,3]
             # Sort in each agent's frame shifted to its present position (a translation keeps the distances).
             present = batch.history[:, :, -1, :2][:, :, None, None]  # [B, N, 1, 1, 2]

@@ -19,32 +19,21 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
-from pathlib import Path
 
 import torch
+from validation_scenes import add_scene_arguments, agents_with_future, open_scenes
 
-from wagdat import metrics
-from wagdat.checkpoint import load_predictor, read_checkpoint
 from wagdat.config import SAMPLE_NOISES
-from wagdat.evaluate import _metric_inputs, checkpoint_data_settings, network_subsets
 from wagdat.model import SocialWaGDAT
-from wagdat.train import make_collator, make_torch_dataset, open_dataset
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--checkpoint", type=Path, default=Path("models/wagdat.pt"))
-    p.add_argument("--dataset", type=Path, default=Path("data/sumo"))
-    p.add_argument("--split", default="val")
-    p.add_argument("--scenes", type=int, default=96, help="per network (the first ones of the split)")
+    add_scene_arguments(p, threads=2)
     p.add_argument("--noise", default="random,sobol", help=f"prior noise, comma-separated ({', '.join(SAMPLE_NOISES)})")
     p.add_argument("--factors", default="1,1.25,1.6,2", help="candidates per kept sample (1: i.i.d.), comma-separated")
     p.add_argument("--seeds", type=int, default=3, help="generator seeds 0..N-1, averaged")
-    p.add_argument("-k", "--num-samples", type=int, default=20)
-    p.add_argument("--batch-size", type=int, default=8)
-    p.add_argument("--threads", type=int, default=2)
     args = p.parse_args(argv)
-    torch.set_num_threads(args.threads)
     noises = [n.strip() for n in args.noise.split(",") if n.strip()]
     factors = [float(f) for f in args.factors.split(",")]
     if not noises or any(n not in SAMPLE_NOISES for n in noises):
@@ -53,14 +42,11 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit("--factors in [1, 4] and --seeds >= 1 are required")
     k = args.num_samples
 
-    model = load_predictor(args.checkpoint)
+    scenes = open_scenes(args)
+    model = scenes.model
     if not isinstance(model, SocialWaGDAT):
         raise SystemExit(f"{args.checkpoint}: not a Social-WaGDAT model")
     own = model.config
-    payload, _ = read_checkpoint(args.checkpoint)
-    data = open_dataset(args.dataset)
-    split = data.split(args.split)
-    collate = make_collator(data.maps, checkpoint_data_settings(payload), use_context=model.info.uses_context)
     columns = [(noise, f) for noise in noises for f in factors]
 
     def configured(noise: str, factor: float) -> None:
@@ -82,24 +68,15 @@ def main(argv: list[str] | None = None) -> int:
     print("| network | agents | " + " | ".join(labels) + " |")
     print("|---|---|" + "---|" * len(columns))
     ranges = [0.0] * len(columns)
-    for net, subset in network_subsets(split, args.scenes):  # in the order wagdat evaluate lists them
-        loader = torch.utils.data.DataLoader(make_torch_dataset(subset), batch_size=args.batch_size, collate_fn=list)
-        batches = [collate(items) for items in loader]
+    for net, batches in scenes.networks(args.scenes, args.batch_size):
         start = time.perf_counter()
         cells = []
-        count = sum(int((b.agent_mask.bool() & b.future_mask.any(-1)).sum()) for b in batches)
+        count = agents_with_future(batches)
         for c, (noise, factor) in enumerate(columns):
             configured(noise, factor)
             per_seed = []
             for seed in range(args.seeds):
-                generator = torch.Generator().manual_seed(seed)
-                total = torch.zeros(2, dtype=torch.float64)
-                for batch in batches:
-                    samples = model.predict(batch.without_future(), k, generator=generator)  # [B, N, K, T, 3]
-                    x = _metric_inputs(batch, samples, data.dt, data.kind)
-                    d = metrics.min_ade_fde(x.samples, x.truth, x.mask)
-                    valid = batch.agent_mask.bool() & x.mask.any(-1)
-                    total += torch.stack([d.min_ade[valid].sum(), d.min_fde[valid].sum()]).double()
+                total = scenes.min_ade_fde_sums(batches, k, torch.Generator().manual_seed(seed))
                 per_seed.append(total / count)
             figures = torch.stack(per_seed)  # [seeds, 2]
             ranges[c] = max(ranges[c], float(figures[:, 0].max() - figures[:, 0].min()))

@@ -10,7 +10,9 @@ Variants (``ModelConfig.variant``), as in the paper's ablation:
 - ``"T"``: trajectories only (no context patches), displacement decoder;
 - ``"T+C"``: with context patches, displacement decoder;
 - ``"T+C-noatt"``: ``T+C`` with equal coefficients in both attention layers ("T+C w/o attention");
-- ``"T+C+K"``: the full model: context and the kinematic bicycle decoder (default for vehicles).
+- ``"T+C+K"``: the full model: context and the kinematic bicycle decoder (default for vehicles);
+- ``"T+C+K-noatt"``: ``T+C+K`` with equal coefficients in both attention layers (our addition: the attention
+  ablation of the full model, which ``--init-from`` a trained ``T+C+K`` can start from).
 
 Presets: ``ModelConfig.vehicles()`` (shipped default: T+C+K with the variety loss, our addition),
 ``ModelConfig.paper()`` (T+C+K, the paper's loss: no variety term), ``ModelConfig.pedestrians()`` (T+C with the
@@ -26,7 +28,7 @@ from typing import Any, Literal
 
 from wagdat.errors import UserError
 
-Variant = Literal["T", "T+C", "T+C-noatt", "T+C+K"]
+Variant = Literal["T", "T+C", "T+C-noatt", "T+C+K", "T+C+K-noatt"]
 # How predict turns prior draws into its K samples (LatentConfig.sample_select).
 SampleSelect = Literal["iid", "kmeans"]
 SAMPLE_SELECTS: tuple[SampleSelect, ...] = ("iid", "kmeans")
@@ -36,7 +38,7 @@ SAMPLE_ORDERS: tuple[SampleOrder, ...] = ("draw", "progress")
 # Where the prior draws' standard-normal noise comes from (LatentConfig.sample_noise).
 SampleNoise = Literal["random", "sobol"]
 SAMPLE_NOISES: tuple[SampleNoise, ...] = ("random", "sobol")
-VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K")
+VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K", "T+C+K-noatt")
 
 
 def _positive(name: str, value: float) -> None:
@@ -401,7 +403,7 @@ class ModelConfig:
     """The whole Social-WaGDAT configuration.
 
     Attributes:
-        variant: ``"T"``, ``"T+C"``, ``"T+C-noatt"`` or ``"T+C+K"`` (see the module docstring).
+        variant: ``"T"``, ``"T+C"``, ``"T+C-noatt"``, ``"T+C+K"`` or ``"T+C+K-noatt"`` (see the module docstring).
         features, graph, latent, decoder, loss: the parts' configs.
     """
 
@@ -430,13 +432,13 @@ class ModelConfig:
 
     @property
     def uses_attention(self) -> bool:
-        """``False`` for ``T+C-noatt``: equal coefficients in both attention layers."""
-        return self.variant != "T+C-noatt"
+        """``False`` for the ``-noatt`` variants: equal coefficients in both attention layers."""
+        return not self.variant.endswith("-noatt")
 
     @property
     def decoder_kind(self) -> Literal["bicycle", "displacement"]:
-        """``"bicycle"`` for ``T+C+K``, ``"displacement"`` otherwise."""
-        return "bicycle" if self.variant == "T+C+K" else "displacement"
+        """``"bicycle"`` for ``T+C+K`` and ``T+C+K-noatt``, ``"displacement"`` otherwise."""
+        return "bicycle" if self.variant.startswith("T+C+K") else "displacement"
 
     # Presets.
     @classmethod
@@ -456,7 +458,7 @@ class ModelConfig:
     @classmethod
     def pedestrians(cls, variant: Variant = "T+C") -> ModelConfig:
         """Pedestrians: displacement decoder, metre-scale inputs, a 5 m interaction radius."""
-        if variant == "T+C+K":
+        if variant in ("T+C+K", "T+C+K-noatt"):
             raise ValueError("the bicycle decoder (T+C+K) is for vehicles; pedestrians use T, T+C or T+C-noatt")
         return cls(
             variant=variant,

@@ -15,13 +15,14 @@ from wagdat.data.batch import SceneBatch
 from wagdat.errors import UserError
 from wagdat.layout import HEADING, SPEED, XY
 from wagdat.model import SocialWaGDAT
+from wagdat.nn.decoder import BicycleDecoder
 from wagdat.nn.features import rotate
 from wagdat.nn.synthetic import synthetic_batch
 from wagdat.predictor import Predictor
 from wagdat.registry import TrainableModel, model_class
 
 EXTRA = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
-VARIANTS = ["T+C+K", "T", "T+C", "T+C-noatt"]
+VARIANTS = ["T+C+K", "T", "T+C", "T+C-noatt", "T+C+K-noatt"]
 
 
 def _model(variant: str = "T+C+K", **config) -> SocialWaGDAT:
@@ -369,6 +370,26 @@ def test_attention_weights_exposed() -> None:
     torch.testing.assert_close(sums[v], torch.ones_like(sums[v]))
     assert bool((sums[~v] == 0).all())
     assert att["temporal"].shape == (3, 5, cfg.temporal_heads, 4)
+
+
+def test_full_model_without_attention_keeps_the_bicycle_and_equal_coefficients() -> None:
+    full, noatt, batch = _model(), _model("T+C+K-noatt"), _batch()
+    assert isinstance(noatt.decoder, BicycleDecoder) and not noatt.config.uses_attention
+    # Every parameter of the ablation is one of the full model's, same shape: --init-from loads them all.
+    shapes = {name: p.shape for name, p in full.named_parameters()}
+    own = dict(noatt.named_parameters())
+    assert own and all(shapes.get(name) == p.shape for name, p in own.items())
+    assert {n for n in shapes if "raw_lambda" in n or "raw_mu" in n} and not {n for n in own if "raw_" in n}
+    noatt.predict(batch, 1, mode="mean")
+    att = noatt.attention_weights["history"]
+    for alpha in att["topological"]:  # [B, T, H, N, N]: each valid row equal over its neighbours
+        row_max = alpha.amax(-1, keepdim=True)
+        support = alpha > 0
+        torch.testing.assert_close(alpha[support], row_max.expand_as(alpha)[support])
+    weights = att["temporal"]
+    assert torch.allclose(weights[weights > 0], weights.amax(-1, keepdim=True).expand_as(weights)[weights > 0])
+    with pytest.raises(ValueError, match="bicycle decoder"):
+        ModelConfig.pedestrians("T+C+K-noatt")
 
 
 def test_checkpoint_round_trip(tmp_path) -> None:
