@@ -24,7 +24,7 @@ from wagdat.model import SocialWaGDAT
 from wagdat.nn.synthetic import synthetic_batch
 
 LABELS = ("state_mlp", "relation_mlp", "context_cnn", "gdat", "temporal_attention", "cvae", "decoder")
-VARIANTS = ("T+C+K", "T", "T+C", "T+C-noatt")
+VARIANTS = ("T+C+K", "T+C+K-noatt", "T", "T+C", "T+C-noatt")
 
 
 def timed(fn: Callable[[], object], iters: int) -> tuple[float, float]:
@@ -118,13 +118,13 @@ def main() -> None:
     z = torch.randn(m, k, model.config.latent.latent_dim)
     speed0 = batch.history[..., -1, 3][agent]
     zeros = torch.zeros(m)
-    l_r = torch.full((m,), 1.35)
+    axles = (torch.full((m,), 2.7), torch.zeros(m))  # (l_f, l_r): the rear-axle reference, a 2.7 m wheelbase
     parts = {
         "relation_mlp (future graph edges)": lambda: fe.edges(future, fmask)[0].sum().backward(),
         "context_cnn (future, valid patches)": lambda: fe.context_cnn(patches).sum().backward(),
         "gdat+temporal (future graph)": lambda: model.future_encoder(nodes, fmask, es.detach(), adj).sum().backward(),
         f"decoder ({m} agents x {k} latents)": lambda: (
-            model._decode(v_h, z, speed0, zeros, l_r, args.horizon).sum().backward()
+            model._decode(v_h, z, speed0, zeros, axles, args.horizon).sum().backward()
         ),
     }
     print("fwd+bwd of each part in isolation (full model):")
