@@ -45,15 +45,13 @@ KNOCKOUTS = (
 def row_entropy(weights: Tensor, support: Tensor) -> tuple[Tensor, Tensor]:
     """Normalised entropy of each row of ``weights`` over its ``support`` (bool, same shape), and the support size.
 
-    Rows are the last dimension; ``H / log(size)`` is 1 for equal weights and 0 for a one-hot row. Returned for
-    rows with at least two entries in their support only (flattened).
+    Rows are the last dimension; ``H / log(size)`` is 1 for equal weights and 0 for a one-hot row (meaningful for
+    rows with at least two entries in their support; the callers keep those).
     """
     size = support.sum(-1)
-    keep = size >= 2
     p = torch.where(support, weights, torch.zeros_like(weights))
     plogp = torch.where(p > 0, p * torch.log(p.clamp_min(1e-30)), torch.zeros_like(p))
-    entropy = -plogp.sum(-1)
-    return (entropy / torch.log(size.clamp_min(2).to(weights.dtype)))[keep], size[keep]
+    return -plogp.sum(-1) / torch.log(size.clamp_min(2).to(weights.dtype)), size
 
 
 @contextlib.contextmanager
@@ -120,17 +118,16 @@ def main(argv: list[str] | None = None) -> int:
                 model.predict(batch.without_future(), k, generator=torch.Generator().manual_seed(0))
                 for r, (alpha, adjacency, node_mask) in enumerate(captured[:rounds]):
                     support = (adjacency & node_mask[:, :, None])[:, None].expand_as(alpha)  # [G, H, N, N]
-                    ent, size = row_entropy(alpha, support)
-                    entropies[r].append(ent)
-                    diag = torch.diagonal(alpha, dim1=-2, dim2=-1)  # [G, H, N]
-                    rows = support.sum(-1) >= 2
-                    self_weight[r].append(diag[rows])
-                    equal_share[r].append(1.0 / size.to(alpha.dtype))
+                    ent, size = row_entropy(alpha, support)  # [G, H, N] each
+                    rows = size >= 2
+                    entropies[r].append(ent[rows])
+                    self_weight[r].append(torch.diagonal(alpha, dim1=-2, dim2=-1)[rows])
+                    equal_share[r].append(1.0 / size[rows].to(alpha.dtype))
                 weights = encoder.last_attention["temporal"]  # [B, N, H_t, T]
                 steps = model._history_inputs(batch)["mask"]  # [B, N, T]
                 t_support = steps[:, :, None, :].expand_as(weights)
-                ent, _ = row_entropy(weights, t_support)
-                temporal.append(ent)
+                ent, size = row_entropy(weights, t_support)
+                temporal.append(ent[size >= 2])
         finally:
             for handle in handles:
                 handle.remove()

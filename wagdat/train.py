@@ -249,8 +249,7 @@ class TrainConfig:
         file over it: tables merge key by key, every other value (arrays included) replaces the base's. Bases may
         extend others in turn; an error in the merged config names every file of the chain.
         """
-        bases: list[Path] = []
-        raw = _read_config_toml(Path(path), (), bases)
+        raw, bases = _read_config_toml(Path(path), ())
         source = str(path) + (f" (extends {' -> '.join(map(str, bases))})" if bases else "")
         return cls.from_dict(raw, source=source)
 
@@ -263,9 +262,9 @@ class TrainConfig:
             raise UserError(f"command line: {exc}") from None
 
 
-def _read_config_toml(path: Path, chain: tuple[Path, ...], bases: list[Path]) -> dict[str, Any]:
-    """The raw tables of ``path`` with its ``extends`` chain resolved; ``chain`` holds the files that extend it,
-    ``bases`` collects the base files read, nearest first."""
+def _read_config_toml(path: Path, chain: tuple[Path, ...]) -> tuple[dict[str, Any], tuple[Path, ...]]:
+    """The raw tables of ``path`` with its ``extends`` chain resolved, and the base files read (nearest first);
+    ``chain`` holds the files that extend ``path``."""
     via = "".join(f" (extended by {p})" for p in reversed(chain))
     if not path.is_file():
         raise UserError(f"{path}: config file not found{via}")
@@ -275,14 +274,14 @@ def _read_config_toml(path: Path, chain: tuple[Path, ...], bases: list[Path]) ->
         raise UserError(f"{path}: not valid TOML ({exc}){via}") from None
     base_name = raw.pop("extends", None)
     if base_name is None:
-        return raw
+        return raw, ()
     if not isinstance(base_name, str) or not base_name:
         raise UserError(f"{path}: extends must be the path of a base config file, got {base_name!r}")
     base = path.parent / base_name
-    bases.append(base)
     if base.resolve() in {p.resolve() for p in (*chain, path)}:
         raise UserError(f"{path}: extends {base_name!r} makes a cycle ({' -> '.join(map(str, (*chain, path, base)))})")
-    return _merge_tables(_read_config_toml(base, (*chain, path), bases), raw)
+    base_raw, bases = _read_config_toml(base, (*chain, path))
+    return _merge_tables(base_raw, raw), (base, *bases)
 
 
 def _merge_tables(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
