@@ -1,14 +1,17 @@
-"""The shipped vehicle model's forward pass on real test scenes: the CPU inference path against plain torch.
+"""The shipped vehicle model's forward pass on real test scenes: the inference paths against the training path's.
 
 Usage::
 
     python benchmarks/inference_speed.py [--checkpoint models/wagdat.pt] [--dataset data/sumo] [--scenes 40]
+    python benchmarks/inference_speed.py --reference gru
     python benchmarks/inference_speed.py --against-iid
 
 For each of ``--scenes`` test scenes (one scene per forward pass, K = 20, as the co-simulation sends them), times
-``predict`` with the bicycle rollout on numpy arrays (the default under inference on the CPU) and on torch
-tensors, alternately in one process (the machine may be shared: compare the two columns of one run only), and
-prints the mean time per scene of each, their ratio and the largest position difference between the two.
+``predict`` as shipped (under inference on the CPU: the GRU's no-grad path, ``_GRUCore.fast_inference``, and the
+bicycle rollout on numpy arrays, ``BicycleDecoder.numpy_inference``) against a reference, alternately in one
+process (the machine may be shared: compare the two columns of one run only), and prints the mean time per scene
+of each, their ratio and the largest position difference between the two. The reference is the training path
+(both off; ``--reference training``, the default) or the training path's GRU alone (``--reference gru``).
 ``--against-iid`` times, the same way, the checkpoint's own ``latent.sample_select`` (K-means selection from
 more candidates, for the shipped model) against plain i.i.d. draws, both on the numpy rollout.
 """
@@ -37,6 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("-k", "--num-samples", type=int, default=20)
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--repeats", type=int, default=3, help="timed passes per scene and path")
+    p.add_argument("--reference", choices=("training", "gru"), default="training", help="what is turned off")
     p.add_argument("--against-iid", action="store_true", help="the checkpoint's sample selection against i.i.d.")
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -55,12 +59,14 @@ def main(argv: list[str] | None = None) -> int:
     iid = dataclasses.replace(own, latent=dataclasses.replace(own.latent, sample_select="iid"))
 
     def run(batch, default: bool) -> tuple[torch.Tensor, float]:
-        """Time ``predict``; ``default`` is the path as shipped (numpy rollout; with --against-iid, the
-        checkpoint's own selection), ``False`` the reference (torch rollout; i.i.d. draws on the numpy rollout)."""
+        """Time ``predict``; ``default`` is the path as shipped (the inference paths; with --against-iid, the
+        checkpoint's own selection), ``False`` the reference (the training path's GRU and rollout; with
+        --against-iid, i.i.d. draws on the inference paths)."""
         if args.against_iid:
             model.config = own if default else iid
         else:
-            model.decoder.numpy_inference = default
+            model.decoder.numpy_inference = default or args.reference == "gru"
+            model.decoder.core.fast_inference = default
         best = float("inf")
         out = torch.empty(0)
         for _ in range(args.repeats):
@@ -96,8 +102,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  prior noise of both: {own.latent.sample_noise} (latent.sample_noise)")
         print(f"  ratio {default_ms / reference_ms:.2f}x")
         return 0
-    print(f"  forward pass, rollout on torch tensors: {reference_ms:6.1f} ms per scene (best of {args.repeats})")
-    print(f"  forward pass, rollout on numpy arrays:  {default_ms:6.1f} ms per scene")
+    reference = "the training path's GRU" + (" and rollout" if args.reference == "training" else "")
+    print(f"  forward pass, {reference}: {reference_ms:6.1f} ms per scene (best of {args.repeats})")
+    print(f"  forward pass, as served: {default_ms:6.1f} ms per scene")
     print(f"  ratio {reference_ms / default_ms:.2f}x; largest position difference {worst:.2e} m")
     return 0
 

@@ -792,7 +792,7 @@ def score_predictions(
     group: np.ndarray | None = None,
     num_groups: int = 1,
 ) -> list[tuple[dict[str, HorizonSums], dict[str, HorizonSums]]]:
-    """Score predictions with ``wagdat.metrics.min_ade_fde`` at several horizons, summed per group.
+    """Score predictions as ``wagdat.metrics.min_ade_fde`` does at several horizons, summed per group.
 
     Several groups (models, request times) are scored in one call to keep the per-call overhead of torch low.
 
@@ -811,7 +811,7 @@ def score_predictions(
     """
     import torch
 
-    from wagdat.metrics import min_ade_fde
+    from wagdat.metrics import displacement_errors, min_ade_fde_of_errors
 
     n = samples.shape[0]
     grp = np.zeros(n, dtype=np.int64) if group is None else np.asarray(group, dtype=np.int64)
@@ -823,8 +823,9 @@ def score_predictions(
     def per_group(values: np.ndarray, sel: np.ndarray) -> np.ndarray:
         return np.bincount(grp, weights=np.where(sel, values, 0.0), minlength=num_groups)
 
+    err = displacement_errors(s, g, m, max(horizons_steps.values()))  # [1, N, K, H]: every horizon's first steps
     for key, h in horizons_steps.items():
-        d = min_ade_fde(s, g, m, h)
+        d = min_ade_fde_of_errors(err[..., :h], m[..., :h])
         complete = d.complete.numpy()[0]
         part = d.valid.numpy()[0] & ~complete
         # A miss exactly as ``wagdat.metrics.miss_rate`` defines it (min_fde > threshold), without computing

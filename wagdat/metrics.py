@@ -140,14 +140,19 @@ def min_ade_fde(samples: Tensor, truth: Tensor, mask: Tensor, horizon_steps: int
         ``Displacement`` with [B, N] fields.
     """
     h = _horizon(samples, horizon_steps)
-    err = displacement_errors(samples, truth, mask, h)  # [B, N, K, H]
-    m = mask[:, :, :h]  # [B, N, H]
+    return min_ade_fde_of_errors(displacement_errors(samples, truth, mask, h), mask[:, :, :h])
+
+
+def min_ade_fde_of_errors(err: Tensor, m: Tensor) -> Displacement:
+    """``min_ade_fde`` from the displacement errors: ``err [B, N, K, H]`` (``displacement_errors``) and the valid
+    steps ``m [B, N, H]`` of the same horizon. Several horizons' scores then share one ``displacement_errors`` of
+    the longest (its first H steps are those of horizon H)."""
     n_valid = m.sum(-1)  # [B, N]
     valid = n_valid > 0
     ade = err.sum(-1) / n_valid.clamp(min=1)[:, :, None]  # [B, N, K]
     min_ade, best = ade.min(dim=-1)  # [B, N]
     last = last_valid_step(m)  # [B, N]
-    k = samples.shape[2]
+    k = err.shape[2]
     fde = err.gather(-1, last[:, :, None, None].expand(-1, -1, k, 1)).squeeze(-1)  # [B, N, K]
     fde_of_best = fde.gather(-1, best[..., None]).squeeze(-1)
     zero = torch.zeros_like(min_ade)

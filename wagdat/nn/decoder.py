@@ -43,11 +43,16 @@ class _GRUCore(nn.Module):
         self.in_dim, self.hidden, self.input_every_step = in_dim, hidden, input_every_step
         self.gru = nn.GRU(in_dim, hidden, batch_first=True)
         self.head = nn.Linear(hidden, out_dim)
+        # Without gradients the zero-input GRU runs _zero_input_gru_no_grad; False keeps the training path
+        # (benchmarks/inference_speed.py times one against the other).
+        self.fast_inference = True
 
     def forward(self, x: Tensor, steps: int) -> Tensor:
         """``x [M, in_dim]`` -> ``[M, steps, out_dim]``."""
         if self.input_every_step:
             out, _ = self.gru(x[:, None].expand(-1, steps, -1))  # [M, T, hidden]
+        elif self.fast_inference and not torch.is_grad_enabled():
+            out = self._zero_input_gru_no_grad(x, steps)
         else:
             out = self._zero_input_gru(x, steps)
         return self.head(out)
@@ -81,6 +86,39 @@ class _GRUCore(nn.Module):
             n = torch.tanh(torch.addcmul(b_in, r, gh[:, 2 * hid :]))
             outs.append(torch.lerp(n, outs[-1], z))  # (1 - z) * n + z * h
         return torch.stack(outs, dim=1)  # [M, T, H]
+
+    def _zero_input_gru_no_grad(self, x: Tensor, steps: int) -> Tensor:
+        """``_zero_input_gru`` without autograd: each step writes its state into the output in place, and the n
+        gate's tanh is computed as ``tanh(a) = 2 sigmoid(2 a) - 1`` with its weights and biases doubled once.
+
+        torch's tanh costs ~3x its sigmoid per element on the CPU (measured: 0.56 against 0.15 ms over 1184 x 128),
+        and the final stack of the T states is a copy of the whole output; together they were a third of the
+        decoder's time besides the recurrent matrix product, which is compute-bound. The same results to float
+        rounding (about 1e-7 in the states).
+        """
+        g = self.gru
+        hid = self.hidden
+        b_ih, b_hh = g.bias_ih_l0, g.bias_hh_l0
+        out = torch.empty(x.shape[0], steps, hid, dtype=x.dtype, device=x.device)  # [M, T, H]
+        gi = torch.addmm(b_ih, x, g.weight_ih_l0.t())  # t = 0, h = 0, as in _zero_input_gru
+        rz = torch.sigmoid(gi[:, : 2 * hid] + b_hh[: 2 * hid])
+        r, z = rz[:, :hid], rz[:, hid:]
+        n = torch.tanh(torch.addcmul(gi[:, 2 * hid :], r, b_hh[2 * hid :]))
+        torch.sub(n, z * n, out=out[:, 0])
+        double_n = torch.ones(3 * hid, dtype=x.dtype, device=x.device)
+        double_n[2 * hid :] = 2.0
+        w_hh = (g.weight_hh_l0 * double_n[:, None]).t()
+        bias_h = torch.cat([b_ih[: 2 * hid] + b_hh[: 2 * hid], 2.0 * b_hh[2 * hid :]])
+        b_in = 2.0 * b_ih[2 * hid :]
+        minus_one = torch.tensor(-1.0, dtype=x.dtype, device=x.device)
+        for t in range(1, steps):
+            h = out[:, t - 1]
+            gh = torch.addmm(bias_h, h, w_hh)  # [M, 3H], the n part doubled
+            rz = torch.sigmoid(gh[:, : 2 * hid])
+            r, z = rz[:, :hid], rz[:, hid:]
+            s = torch.sigmoid_(torch.addcmul(b_in, r, gh[:, 2 * hid :]))  # sigmoid(2 a)
+            torch.lerp(torch.add(minus_one, s, alpha=2.0), h, z, out=out[:, t])  # n = 2 s - 1
+        return out
 
 
 class BicycleDecoder(nn.Module):

@@ -58,6 +58,31 @@ def test_zero_input_gru_matches_nn_gru() -> None:
     torch.testing.assert_close(core._zero_input_gru(x, 4), ref, atol=1e-6, rtol=1e-5)
 
 
+def test_zero_input_gru_no_grad_path_matches_nn_gru() -> None:
+    """Without gradients the core takes _zero_input_gru_no_grad (tanh through a sigmoid, states written in place):
+    the same states as nn.GRU, saturated gates included, and the same outputs as the training path."""
+    from wagdat.nn.decoder import _GRUCore
+
+    torch.manual_seed(8)
+    core = _GRUCore(in_dim=5, hidden=7, out_dim=2, input_every_step=False)
+    with torch.no_grad():
+        core.gru.weight_hh_l0.mul_(6.0)  # pre-activations far into tanh's and sigmoid's flat ends
+        core.head.weight.normal_()
+    x = torch.randn(40, 5) * 4.0
+    seq = torch.cat([x[:, None], torch.zeros(40, 9, 5)], dim=1)
+    ref, _ = core.gru(seq)
+    with torch.no_grad():
+        states = core._zero_input_gru_no_grad(x, 10)
+        fast = core(x, 10)
+        core.fast_inference = False
+        plain = core(x, 10)
+    # Float rounding only (the steep weights amplify it over the steps: the training path is off by as much).
+    torch.testing.assert_close(states, ref.detach(), atol=2e-5, rtol=0)
+    assert float(states.abs().max()) > 0.99  # the flat ends were reached
+    torch.testing.assert_close(fast, plain, atol=1e-4, rtol=0)
+    assert not torch.equal(fast, plain)  # two paths were taken
+
+
 def test_bicycle_decoder_numpy_inference_path_matches_torch() -> None:
     """Under inference on the CPU the rollout runs on numpy arrays; it must give the training path's poses."""
     torch.manual_seed(7)
