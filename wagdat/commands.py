@@ -161,7 +161,10 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         init_from: Path | None = typer.Option(
             None,
             "--init-from",
-            help="Start a new run from this checkpoint's matching parameters (same model; changed heads stay fresh).",
+            help=(
+                "Start a new run from this checkpoint's matching parameters (same model; changed heads and "
+                "[train] init_fresh stay fresh)."
+            ),
         ),
     ) -> None:
         """Train a registered model. Runs distributed when started by torchrun (WORLD_SIZE > 1)."""

@@ -108,6 +108,10 @@ class TrainSettings:
             holds scenes of similar agent count, so it pads less); 0: plain shuffled batches.
         train_only: train only the parameters whose names start with one of these prefixes (module names such
             as ``"point_head"``; empty: all); the others stay as initialised (``--init-from``) and get no gradient.
+        init_fresh: parameter-name prefixes that ``--init-from`` does not copy (they keep the new model's
+            initialisation although the checkpoint has them), for a part whose meaning the config changed with
+            its shape kept: ``["decoder.core.head"]`` when a displacement decoder starts from a bicycle decoder's
+            GRU (the head's two outputs are controls there, metres here).
         select: the validation figure that picks ``best.pt`` and drives early stopping: ``"min_ade"`` (minADE_K,
             the default) or ``"ade_1"`` (the single-sample ADE, ``mode="mean"``, for a run that trains only
             the single-sample head, ``train_only = ["point_head"]``, where minADE_K does not move).
@@ -140,6 +144,7 @@ class TrainSettings:
     bucket_pool_batches: int = 50
     bucket_mix_sources: bool = False
     train_only: tuple[str, ...] = ()
+    init_fresh: tuple[str, ...] = ()
     select: Literal["min_ade", "ade_1"] = "min_ade"
     source_weights: dict[str, float] = field(default_factory=dict)
     keep_epochs: bool = False
@@ -153,9 +158,11 @@ class TrainSettings:
         object.__setattr__(self, "source_weights", {k: float(v) for k, v in weights.items()})
         if self.source_weights and self.bucket_pool_batches == 0:
             raise ValueError("source_weights: needs bucket_pool_batches > 0")
-        if isinstance(self.train_only, str) or not all(isinstance(p, str) and p for p in self.train_only):
-            raise ValueError(f"train_only: must be a list of parameter-name prefixes, got {self.train_only!r}")
-        object.__setattr__(self, "train_only", tuple(self.train_only))
+        for name in ("train_only", "init_fresh"):
+            prefixes = getattr(self, name)
+            if isinstance(prefixes, str) or not all(isinstance(p, str) and p for p in prefixes):
+                raise ValueError(f"{name}: must be a list of parameter-name prefixes, got {prefixes!r}")
+            object.__setattr__(self, name, tuple(prefixes))
         if self.select not in ("min_ade", "ade_1"):
             raise ValueError(f"select: must be 'min_ade' or 'ade_1', got {self.select!r}")
         positive = ("lr", "batch_size", "epochs", "val_k", "val_every", "threads")
@@ -730,12 +737,32 @@ class _RunningMeans:
         return {k: v / max(self.count, 1) for k, v in self.sums.items()}
 
 
-def _warm_start(model: nn.Module, payload: dict[str, Any], source: str, name: str, log: bool) -> None:
-    """Copy the parameters of ``payload`` whose names and shapes match ``model``'s; log the ones left fresh."""
+def _has_prefix(name: str, prefixes: tuple[str, ...]) -> bool:
+    return any(name == p or name.startswith(p + ".") for p in prefixes)
+
+
+def _warm_start(
+    model: nn.Module,
+    payload: dict[str, Any],
+    source: str,
+    name: str,
+    log: bool,
+    fresh: tuple[str, ...] = (),
+    where: str = "config",
+) -> None:
+    """Copy the parameters of ``payload`` whose names and shapes match ``model``'s, but those under a ``fresh``
+    prefix (``[train] init_fresh``, each of which must name a parameter of the model); log the ones left fresh."""
     if payload["predictor"] != name:
         raise UserError(f"{source}: holds a {payload['predictor']!r} model, config asks for {name!r}")
     own = model.state_dict()
-    shared = {k: v for k, v in payload["state_dict"].items() if k in own and own[k].shape == v.shape}
+    unmatched = [p for p in fresh if not any(_has_prefix(k, (p,)) for k in own)]
+    if unmatched:
+        raise UserError(f"{where}: [train] init_fresh {unmatched} matches no parameter of the model")
+    shared = {
+        k: v
+        for k, v in payload["state_dict"].items()
+        if k in own and own[k].shape == v.shape and not _has_prefix(k, fresh)
+    }
     if not shared:
         raise UserError(f"{source}: shares no parameter (name and shape) with the configured model")
     model.load_state_dict(shared, strict=False)
@@ -749,8 +776,8 @@ def _trainable_parameters(model: nn.Module, prefixes: tuple[str, ...], where: st
     if not prefixes:
         return list(model.parameters())
     named = dict(model.named_parameters())
-    chosen = {n for n in named if any(n == p or n.startswith(p + ".") for p in prefixes)}
-    unmatched = [p for p in prefixes if not any(n == p or n.startswith(p + ".") for n in named)]
+    chosen = {n for n in named if _has_prefix(n, prefixes)}
+    unmatched = [p for p in prefixes if not any(_has_prefix(n, (p,)) for n in named)]
     if unmatched:
         parts = sorted({n.split(".")[0] for n in named})
         raise UserError(
@@ -857,7 +884,7 @@ def train(
             )
         model.load_state_dict(last_payload["state_dict"])
     if init_payload is not None:
-        _warm_start(model, init_payload, str(init_from), config.model.name, dist.is_main)
+        _warm_start(model, init_payload, str(init_from), config.model.name, dist.is_main, settings.init_fresh, where)
     model.to(dev)
     model.train()
 

@@ -29,7 +29,7 @@ from wagdat.errors import UserError
 from wagdat.layout import HEADING, XY, AgentKind
 from wagdat.predictor import PredictorInfo
 from wagdat.registry import register_model
-from wagdat.train import TrainConfig, min_ade_fde_sums, train
+from wagdat.train import TrainConfig, TrainSettings, min_ade_fde_sums, train
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "wagdat" / "configs"
 
@@ -387,6 +387,35 @@ def test_init_from_copies_the_matching_parameters(dataset: Path, tmp_path: Path)
     assert run_cli([*args, "--out", str(tmp_path / "b")]) == 0
     assert json.loads((tmp_path / "b" / "history.json").read_text())["epochs"][0]["epoch"] == 1
     assert run_cli([*args, "--out", str(tmp_path / "a"), "--resume"]) != 0
+
+
+def test_init_fresh_keeps_the_named_parameters_initialised() -> None:
+    """A displacement decoder from a bicycle decoder's checkpoint: ``init_fresh`` leaves the GRU's output head
+    (the same shape, another meaning) as initialised and copies the rest; a prefix naming nothing is an error."""
+    from wagdat.model import SocialWaGDAT
+    from wagdat.train import _warm_start
+
+    extra = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
+    torch.manual_seed(0)
+    source = SocialWaGDAT.from_config({"variant": "T+C+K"}, extra)
+    with torch.no_grad():
+        source.decoder.core.head.weight.normal_()  # the bicycle's head starts at zero: make it differ
+    target = SocialWaGDAT.from_config({"variant": "T+C"}, extra)
+    own_head = {k: v.clone() for k, v in target.decoder.core.head.state_dict().items()}
+    payload = {"predictor": "wagdat", "state_dict": source.state_dict()}
+    _warm_start(target, payload, "src", "wagdat", True, ("decoder.core.head",))
+    src = source.state_dict()
+    for key, value in target.state_dict().items():
+        if key.startswith("decoder.core.head."):
+            assert value.shape == src[key].shape
+            assert torch.equal(value, own_head[key.removeprefix("decoder.core.head.")])
+        else:
+            assert torch.equal(value, src[key]), key
+    assert not torch.equal(target.decoder.core.head.weight, source.decoder.core.head.weight)
+    with pytest.raises(UserError, match=r"a.toml: \[train\] init_fresh \['decoder.head'\] matches no parameter"):
+        _warm_start(target, payload, "src", "wagdat", False, ("decoder.head",), "a.toml")
+    with pytest.raises(ValueError, match="init_fresh: must be a list"):
+        TrainSettings(init_fresh="decoder")  # type: ignore[arg-type]
 
 
 def test_train_only_trains_the_named_head_and_selects_on_ade_1(dataset: Path, tmp_path: Path) -> None:
