@@ -92,9 +92,9 @@ class _GRUCore(nn.Module):
         gate's tanh is computed as ``tanh(a) = 2 sigmoid(2 a) - 1`` with its weights and biases doubled once.
 
         torch's tanh costs ~3x its sigmoid per element on the CPU (measured: 0.56 against 0.15 ms over 1184 x 128),
-        and the final stack of the T states is a copy of the whole output; together they were a third of the
-        decoder's time besides the recurrent matrix product, which is compute-bound. The same results to float
-        rounding (about 1e-7 in the states).
+        and the final stack of the T states is a copy of the whole output; together they were about half of the
+        GRU's time outside its matrix products (which are compute-bound), measured over 1184 rows. The same
+        results to float rounding (about 1e-7 in the states).
         """
         g = self.gru
         hid = self.hidden
