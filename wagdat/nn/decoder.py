@@ -65,20 +65,9 @@ class _GRUCore(nn.Module):
         step ``h = 0``, so the hidden projection is just ``b_hh`` there. About twice as fast as ``nn.GRU`` on CPU
         (measured, forward + backward), the same results to float rounding.
         """
-        g = self.gru
         hid = self.hidden
-        b_ih, b_hh = g.bias_ih_l0, g.bias_hh_l0
-        # Gate order r, z, n; the reset and update gates in one op each (sigmoid over [M, 2H]).
-        # t = 0, h = 0: h' = (1 - z) * n.
-        gi = torch.addmm(b_ih, x, g.weight_ih_l0.t())  # [M, 3H]
-        rz = torch.sigmoid(gi[:, : 2 * hid] + b_hh[: 2 * hid])
-        r, z = rz[:, :hid], rz[:, hid:]
-        n = torch.tanh(torch.addcmul(gi[:, 2 * hid :], r, b_hh[2 * hid :]))
-        outs = [n - z * n]
-        # t > 0: the input part of every gate is b_ih alone.
-        bias_h = torch.cat([b_ih[: 2 * hid] + b_hh[: 2 * hid], b_hh[2 * hid :]])
-        b_in = b_ih[2 * hid :]
-        w_hh = g.weight_hh_l0.t()
+        outs = [self._first_state(x)]
+        w_hh, bias_h, b_in = self._recurrence(1.0)
         for _ in range(1, steps):
             gh = torch.addmm(bias_h, outs[-1], w_hh)  # [M, 3H]
             rz = torch.sigmoid(gh[:, : 2 * hid])
@@ -96,20 +85,10 @@ class _GRUCore(nn.Module):
         GRU's time outside its matrix products (which are compute-bound), measured over 1184 rows. The same
         results to float rounding (about 1e-7 in the states).
         """
-        g = self.gru
         hid = self.hidden
-        b_ih, b_hh = g.bias_ih_l0, g.bias_hh_l0
         out = torch.empty(x.shape[0], steps, hid, dtype=x.dtype, device=x.device)  # [M, T, H]
-        gi = torch.addmm(b_ih, x, g.weight_ih_l0.t())  # t = 0, h = 0, as in _zero_input_gru
-        rz = torch.sigmoid(gi[:, : 2 * hid] + b_hh[: 2 * hid])
-        r, z = rz[:, :hid], rz[:, hid:]
-        n = torch.tanh(torch.addcmul(gi[:, 2 * hid :], r, b_hh[2 * hid :]))
-        torch.sub(n, z * n, out=out[:, 0])
-        double_n = torch.ones(3 * hid, dtype=x.dtype, device=x.device)
-        double_n[2 * hid :] = 2.0
-        w_hh = (g.weight_hh_l0 * double_n[:, None]).t()
-        bias_h = torch.cat([b_ih[: 2 * hid] + b_hh[: 2 * hid], 2.0 * b_hh[2 * hid :]])
-        b_in = 2.0 * b_ih[2 * hid :]
+        out[:, 0] = self._first_state(x)
+        w_hh, bias_h, b_in = self._recurrence(2.0)
         minus_one = torch.tensor(-1.0, dtype=x.dtype, device=x.device)
         for t in range(1, steps):
             h = out[:, t - 1]
@@ -119,6 +98,29 @@ class _GRUCore(nn.Module):
             s = torch.sigmoid_(torch.addcmul(b_in, r, gh[:, 2 * hid :]))  # sigmoid(2 a)
             torch.lerp(torch.add(minus_one, s, alpha=2.0), h, z, out=out[:, t])  # n = 2 s - 1
         return out
+
+    def _first_state(self, x: Tensor) -> Tensor:
+        """The state after the first step, fed ``x [M, in_dim]`` from ``h = 0``: ``h' = (1 - z) * n`` with the
+        hidden projection just ``b_hh``. Gate order r, z, n; the reset and update gates in one op each."""
+        g, hid = self.gru, self.hidden
+        b_hh = g.bias_hh_l0
+        gi = torch.addmm(g.bias_ih_l0, x, g.weight_ih_l0.t())  # [M, 3H]
+        rz = torch.sigmoid(gi[:, : 2 * hid] + b_hh[: 2 * hid])
+        r, z = rz[:, :hid], rz[:, hid:]
+        n = torch.tanh(torch.addcmul(gi[:, 2 * hid :], r, b_hh[2 * hid :]))
+        return n - z * n
+
+    def _recurrence(self, n_scale: float) -> tuple[Tensor, Tensor, Tensor]:
+        """The weights of every step after the first (input zero, so the input part of every gate is ``b_ih``
+        alone): ``W_hh^T [H, 3H]``, the bias added to the hidden projection ``[3H]`` (the reset and update gates'
+        share of ``b_ih`` joined to ``b_hh``), and the n gate's input bias ``[H]``; the n gate's parts times
+        ``n_scale`` (2 for the no-grad path's tanh through a sigmoid)."""
+        g, hid = self.gru, self.hidden
+        b_ih, b_hh, w = g.bias_ih_l0, g.bias_hh_l0, g.weight_hh_l0
+        if n_scale != 1.0:
+            w = torch.cat([w[: 2 * hid], n_scale * w[2 * hid :]])
+        bias_h = torch.cat([b_ih[: 2 * hid] + b_hh[: 2 * hid], n_scale * b_hh[2 * hid :]])
+        return w.t(), bias_h, n_scale * b_ih[2 * hid :]
 
 
 class BicycleDecoder(nn.Module):
