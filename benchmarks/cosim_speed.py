@@ -60,8 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument(
         "--sample-select",
         default="",
-        help="iid, kmeans or both (iid,kmeans: run after run against the same service, side by side; default: "
-        "each model's own)",
+        help="iid, kmeans, kmedoids or several (iid,kmeans: run after run against the same service, side by side; "
+        "default: each model's own)",
     )
     p.add_argument(
         "--model-dir", type=Path, default=None, help="checkpoints the started service serves (default: none, builtins)"

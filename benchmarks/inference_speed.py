@@ -5,6 +5,7 @@ Usage::
     python benchmarks/inference_speed.py [--checkpoint models/wagdat.pt] [--dataset data/sumo] [--scenes 40]
     python benchmarks/inference_speed.py --reference gru
     python benchmarks/inference_speed.py --against-iid
+    python benchmarks/inference_speed.py --checkpoint OTHER.pt --against kmeans:1.6
 
 For each of ``--scenes`` test scenes (one scene per forward pass, K = 20, as the co-simulation sends them), times
 ``predict`` as shipped (under inference on the CPU: the GRU's no-grad path, ``_GRUCore.fast_inference``, and the
@@ -13,7 +14,8 @@ process (the machine may be shared: compare the two columns of one run only), an
 of each, their ratio and the largest position difference between the two. The reference is the training path
 (both off; ``--reference training``, the default) or the training path's GRU alone (``--reference gru``).
 ``--against-iid`` times, the same way, the checkpoint's own ``latent.sample_select`` (K-means selection from
-more candidates, for the shipped model) against plain i.i.d. draws, both on the numpy rollout.
+more candidates, for the shipped model) against plain i.i.d. draws, both on the numpy rollout; ``--against
+SELECT:FACTOR`` against that selection and candidate factor instead (``kmeans:1.6``: the shipped model's).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from pathlib import Path
 import torch
 
 from wagdat.checkpoint import load_predictor
+from wagdat.config import SAMPLE_SELECTS
 from wagdat.model import SocialWaGDAT
 from wagdat.nn.decoder import BicycleDecoder
 from wagdat.train import TrainConfig, make_collator, make_torch_dataset, open_dataset
@@ -42,7 +45,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3, help="timed passes per scene and path")
     p.add_argument("--reference", choices=("training", "gru"), default="training", help="what is turned off")
     p.add_argument("--against-iid", action="store_true", help="the checkpoint's sample selection against i.i.d.")
+    p.add_argument("--against", help="the checkpoint's sample selection against SELECT:FACTOR (e.g. kmeans:1.6)")
     args = p.parse_args(argv)
+    if args.against_iid:
+        args.against = "iid:1"
+    if args.against is not None:
+        select, _, factor = args.against.partition(":")
+        if select not in SAMPLE_SELECTS or not factor.replace(".", "", 1).isdigit():
+            choices = ", ".join(SAMPLE_SELECTS)
+            raise SystemExit(f"--against: SELECT:FACTOR with SELECT one of {choices}, got {args.against!r}")
     torch.set_num_threads(args.threads)
 
     model = load_predictor(args.checkpoint)
@@ -56,14 +67,17 @@ def main(argv: list[str] | None = None) -> int:
     batches = [collate([test[i]]) for i in range(0, len(test), step)][: args.scenes]
 
     own = model.config
-    iid = dataclasses.replace(own, latent=dataclasses.replace(own.latent, sample_select="iid"))
+    other = own
+    if args.against is not None:
+        latent = dataclasses.replace(own.latent, sample_select=select, sample_candidates=float(factor))
+        other = dataclasses.replace(own, latent=latent)
 
     def run(batch, default: bool) -> tuple[torch.Tensor, float]:
-        """Time ``predict``; ``default`` is the path as shipped (the inference paths; with --against-iid, the
-        checkpoint's own selection), ``False`` the reference (the training path's GRU and rollout; with
-        --against-iid, i.i.d. draws on the inference paths)."""
-        if args.against_iid:
-            model.config = own if default else iid
+        """Time ``predict``; ``default`` is the path as shipped (the inference paths; with --against, the
+        checkpoint's own selection), ``False`` the reference (the training path's GRU and rollout; with --against,
+        its selection on the inference paths)."""
+        if args.against is not None:
+            model.config = own if default else other
         else:
             model.decoder.numpy_inference = default or args.reference == "gru"
             model.decoder.core.fast_inference = default
@@ -92,9 +106,12 @@ def main(argv: list[str] | None = None) -> int:
     reference_ms, default_ms = totals[False] / n * 1e3, totals[True] / n * 1e3
     setting = f"K = {args.num_samples}, {args.threads} thread(s)"
     print(f"{args.checkpoint}: {n} test scenes, {agents / n:.1f} agents each, {setting}")
-    if args.against_iid:
+    if args.against is not None:
+        model.config = other
+        reference_draws = model.candidate_count(args.num_samples)
+        model.config = own
         rows = (
-            (f"i.i.d. ({args.num_samples} draws)", reference_ms),
+            (f"{other.latent.sample_select} ({reference_draws} draws)", reference_ms),
             (f"{own.latent.sample_select} ({model.candidate_count(args.num_samples)} draws)", default_ms),
         )
         for label, ms in rows:

@@ -59,8 +59,9 @@ class ServedModel:
 
     @property
     def sample_select(self) -> SampleSelect | None:
-        """How the predictor picks its K samples by default (``"iid"``, ``"kmeans"``), ``None`` when it offers
-        no choice (the baselines); a request's ``sample_select`` may override it only where it is not ``None``."""
+        """How the predictor picks its K samples by default (``"iid"``, ``"kmeans"``, ``"kmedoids"``), ``None`` when
+        it offers no choice (the baselines); a request's ``sample_select`` may override it only where it is not
+        ``None``."""
         value = getattr(self.predictor, "sample_select", None)
         return cast("SampleSelect", value) if value in SAMPLE_SELECTS else None
 

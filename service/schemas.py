@@ -13,6 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from pydantic.config import JsonDict
 
 from service.settings import CONTRACT_MAX_AGENTS, CONTRACT_MAX_SAMPLES, CONTRACT_MAX_SCENES
+from wagdat.config import SampleSelect
 
 # Coordinates beyond this many metres (or radians) are rejected: float32 inference loses all precision there.
 MAX_ABS_COORDINATE = 1e7
@@ -117,13 +118,14 @@ class PredictRequest(BaseModel):
     seed: int | None = Field(
         None, ge=0, le=2**63 - 1, description="the same request with the same seed gives the same samples"
     )
-    sample_select: Literal["iid", "kmeans"] | None = Field(
+    sample_select: SampleSelect | None = Field(
         None,
         description=(
             "how a model that offers the choice (its /v1/models 'sample_select' is not null) picks its K samples: "
-            "'iid' (K independent prior draws, the faster) or 'kmeans' (the K-means medoids of about twice as "
-            "many draws: samples that cover the distribution, about twice the forward pass); absent: the model's "
-            "own setting"
+            "'iid' (K independent prior draws, the faster), 'kmeans' (the K-means medoids of more draws, the "
+            "model's sample_candidates per sample: samples that cover the distribution, at the cost of decoding "
+            "the draws) or 'kmedoids' (the same draws, keeping the K of the least average displacement to the "
+            "others: best-of-K error of the model's own distribution); absent: the model's own setting"
         ),
     )
     samples_encoding: Literal["list", "base64"] = Field(
@@ -187,7 +189,7 @@ class PredictResponse(BaseModel):
     dt: float = Field(description="seconds between predicted points")
     horizon_steps: int
     num_samples: int
-    sample_select: Literal["iid", "kmeans"] | None = Field(
+    sample_select: SampleSelect | None = Field(
         None, description="how the samples were picked; null for a model without the choice"
     )
     scenes: list[ScenePrediction]
@@ -212,7 +214,7 @@ class ModelDescription(BaseModel):
     horizon_steps: int
     uses_context: bool
     context_maps: list[str] = Field(description="networks whose context map it holds")
-    sample_select: Literal["iid", "kmeans"] | None = Field(
+    sample_select: SampleSelect | None = Field(
         None, description="how it picks its K samples unless a request says otherwise; null: no choice (baselines)"
     )
     sample_order: Literal["draw", "progress"] | None = Field(

@@ -44,6 +44,7 @@ from tqdm import tqdm
 
 from sumo_scenarios.convert import sumo_to_model
 from sumo_scenarios.recorder import _KIND_OF_VCLASS  # the recorder's vClass -> kind choice, shared on purpose
+from wagdat.config import SAMPLE_SELECTS
 from wagdat.errors import UserError
 from wagdat.layout import HEADING, SPEED, STATE_DIM, AgentKind, X, Y
 
@@ -150,9 +151,9 @@ class CosimConfig:
             service's queue and share one forward pass (seeded requests merge). On 2 cores with the service beside
             it, the roundabout every 0.5 s ran at 21.4x / 23.3x real time with 2, 25.8x / 25.5x with 3 and 24.0x /
             24.4x with 4 (``benchmarks/cosim_speed.py``, two rounds side by side).
-        sample_select: ``"iid"`` or ``"kmeans"``: asked of every queried model that offers the choice (its
-            ``/v1/models`` ``sample_select`` is not null; the others are queried as usual); ``None``: each model's
-            own. I.i.d. samples cost about half the forward pass of the K-means selection (the shipped model's).
+        sample_select: ``"iid"``, ``"kmeans"`` or ``"kmedoids"``: asked of every queried model that offers the
+            choice (its ``/v1/models`` ``sample_select`` is not null; the others are queried as usual); ``None``: each
+            model's own. I.i.d. samples cost about half the forward pass of the K-means selection (the shipped model's).
         progress: show a tqdm progress bar.
     """
 
@@ -201,8 +202,8 @@ class CosimConfig:
             raise ValueError(f"min_history_points must be >= {MIN_HISTORY_POINTS}, got {self.min_history_points}")
         if not 0 <= self.pipeline <= 8:
             raise UserError(f"--pipeline: must be in 0..8, got {self.pipeline}")
-        if self.sample_select not in (None, "iid", "kmeans"):
-            raise UserError(f"--sample-select: must be iid or kmeans, got {self.sample_select!r}")
+        if self.sample_select is not None and self.sample_select not in SAMPLE_SELECTS:
+            raise UserError(f"--sample-select: must be one of {', '.join(SAMPLE_SELECTS)}, got {self.sample_select!r}")
         if self.snapshots < 0 or self.retries < 0 or self.backoff_s < 0:
             raise ValueError("snapshots, retries and backoff_s must be >= 0")
         if self.connect_timeout_s <= 0 or self.read_timeout_s <= 0:

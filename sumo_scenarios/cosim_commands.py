@@ -45,7 +45,7 @@ def cosim(
     sample_select: str | None = typer.Option(
         None,
         "--sample-select",
-        help="iid or kmeans, for the models that offer the choice (default: each model's own; iid is faster)",
+        help="iid, kmeans or kmedoids, for the models that offer the choice (default: each model's own; iid is faster)",
     ),
     out: Path = typer.Option(Path("runs/cosim"), "--out", help="output folder"),
     progress: bool = typer.Option(True, "--progress/--no-progress", help="show a progress bar"),

@@ -23,10 +23,13 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         select: str | None = typer.Option(
             None,
             "--select",
-            help="iid (K independent prior draws) or kmeans (K-means medoids of more draws); default: keep.",
+            help="iid (K independent prior draws), kmeans (K-means medoids of more draws) or kmedoids (of the same "
+            "draws, the K of the least average displacement to the others); default: keep.",
         ),
         candidates: float | None = typer.Option(
-            None, "--candidates", help="Prior draws per kept sample for kmeans (default: keep the stored value, 2)."
+            None,
+            "--candidates",
+            help="Prior draws per kept sample for kmeans and kmedoids (default: keep the stored value, 2).",
         ),
         order: str | None = typer.Option(
             None,

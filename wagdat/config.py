@@ -30,8 +30,8 @@ from wagdat.errors import UserError
 
 Variant = Literal["T", "T+C", "T+C-noatt", "T+C+K", "T+C+K-noatt"]
 # How predict turns prior draws into its K samples (LatentConfig.sample_select).
-SampleSelect = Literal["iid", "kmeans"]
-SAMPLE_SELECTS: tuple[SampleSelect, ...] = ("iid", "kmeans")
+SampleSelect = Literal["iid", "kmeans", "kmedoids"]
+SAMPLE_SELECTS: tuple[SampleSelect, ...] = ("iid", "kmeans", "kmedoids")
 # Which sample of one agent goes with which of another (LatentConfig.sample_order).
 SampleOrder = Literal["draw", "progress"]
 SAMPLE_ORDERS: tuple[SampleOrder, ...] = ("draw", "progress")
@@ -174,13 +174,16 @@ class LatentConfig:
         mmd_kernel: ``"rbf"`` or ``"imq"`` (inverse multiquadric, as in Wasserstein auto-encoders).
         mmd_bandwidth: kernel scale ``sigma^2`` per latent dimension (the kernel uses ``2 * dim * sigma^2``).
         sample_select: how ``predict`` turns prior draws into its K samples (inference only; training is the
-            same): ``"iid"`` (the paper's: K independent draws) or ``"kmeans"`` (our addition: draw
+            same): ``"iid"`` (the paper's: K independent draws), ``"kmeans"`` (our addition: draw
             ``ceil(sample_candidates * K)`` and keep the medoids of a K-means clustering of their positions,
             ``wagdat.selection``; the samples then cover the distribution instead of crowding at its mode, at the
-            cost of decoding more of them; K = 1 with ``mode="mean"`` is unchanged).
-        sample_candidates: the candidates per kept sample for ``sample_select = "kmeans"``, 1 to 4 (1: i.i.d.;
-            measured on validation, the gain levels off by 2-3, while the decoding cost grows linearly and the
-            selection's memory with the square: S x S distances per agent).
+            cost of decoding more of them; K = 1 with ``mode="mean"`` is unchanged) or ``"kmedoids"`` (our
+            addition: the same draws, keeping the K that leave the candidates the least average displacement to
+            their nearest kept one, best-of-K ADE of the model's own distribution; it gains most from more
+            candidates, README "Sample selection by K-medoids").
+        sample_candidates: the candidates per kept sample for ``sample_select = "kmeans"`` or ``"kmedoids"``, 1 to
+            4 (1: i.i.d.; measured on validation, K-means levels off by 1.6-2, K-medoids gains up to 3.2, while the
+            decoding cost grows linearly and the selection's memory with the square: S x S distances per agent).
         sample_order: the order of each agent's K samples, which makes the scene's k-th samples one joint
             hypothesis (inference only): ``"draw"`` (the paper's: as drawn, or as the selection keeps them; the
             agents' samples are paired at random) or ``"progress"`` (our addition: by distance travelled over the

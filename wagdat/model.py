@@ -358,8 +358,8 @@ class SocialWaGDAT(nn.Module):
 
         Args:
             sample_select: overrides ``latent.sample_select`` for this call (``None``: the checkpoint's setting;
-                ``"kmeans"`` on an i.i.d. model uses its ``latent.sample_candidates``). The service's per-request
-                ``sample_select`` lands here.
+                ``"kmeans"`` or ``"kmedoids"`` on an i.i.d. model uses its ``latent.sample_candidates``). The
+                service's per-request ``sample_select`` lands here.
 
         Returns:
             [B, N, K, T_f, 3] world poses (x, y, heading); padding agents hold zeros.
@@ -397,7 +397,7 @@ class SocialWaGDAT(nn.Module):
             if mode == "mean" and self.point_head is not None:
                 local = self._point_prediction(v_h, means, speed0, delta0, axles, steps).expand(-1, num_samples, -1, -1)
                 return self._to_world(out, agent, local, origin, yaw)
-            # latent.sample_select = "kmeans": draw S candidates, keep K representatives of them (below).
+            # latent.sample_select = "kmeans" or "kmedoids": draw S candidates, keep K representatives (below).
             draws = num_samples if mode == "mean" else self.candidate_count(num_samples, sample_select)
             # Sample s draws from the s-th most likely mode (cycling when S > C); "mean" takes the likeliest
             # mode's mean for every sample (latent.point_head: its average of the modes, above). With one
@@ -425,7 +425,8 @@ class SocialWaGDAT(nn.Module):
             local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
             if draws > num_samples:
                 with torch.profiler.record_function("select"):
-                    local = select_representatives(local, num_samples)  # [M, K, T, 3]
+                    method = sample_select or self.config.latent.sample_select
+                    local = select_representatives(local, num_samples, method)  # [M, K, T, 3]
             if mode == "sample" and self.config.latent.sample_order == "progress":
                 local = order_by_progress(local)
             return self._to_world(out, agent, local, origin, yaw)
@@ -447,7 +448,7 @@ class SocialWaGDAT(nn.Module):
 
     def candidate_count(self, num_samples: int, sample_select: SampleSelect | None = None) -> int:
         """The prior draws behind ``num_samples`` samples: ``num_samples`` for i.i.d. draws,
-        ``ceil(latent.sample_candidates * num_samples)`` for K-means selection (``sample_select``, default
+        ``ceil(latent.sample_candidates * num_samples)`` for K-means or K-medoids selection (``sample_select``, default
         ``latent.sample_select``)."""
         latent = self.config.latent
         if (sample_select or latent.sample_select) == "iid":

@@ -114,7 +114,7 @@ async def test_a_request_picks_the_sample_selection_of_a_model_that_offers_it(se
         listed = {m["name"]: (m["sample_select"], m["sample_order"], m["sample_noise"]) for m in models}
         assert listed == {"wagdat": ("kmeans", "draw", "random"), "fake": (None, None, None)}
         answers = {}
-        for select in (None, "kmeans", "iid"):
+        for select in (None, "kmeans", "iid", "kmedoids"):
             extra = {} if select is None else {"sample_select": select}
             r = await c.post("/predict", json=body(scene, num_samples=4, seed=3, **extra))
             assert r.status_code == 200, r.text
@@ -122,7 +122,14 @@ async def test_a_request_picks_the_sample_selection_of_a_model_that_offers_it(se
         assert (await c.post("/predict", json=body(scene, seed=3))).json()["model"] == "wagdat"
         r = await c.post("/predict", json=body(scene, model="fake"))
         assert r.status_code == 200 and r.json()["sample_select"] is None
-    assert [answers[s]["sample_select"] for s in (None, "kmeans", "iid")] == ["kmeans", "kmeans", "iid"]
+        r = await c.post("/predict", json=body(scene, sample_select="pam"))
+        assert r.status_code == 422 and "sample_select" in r.text
+    assert [answers[s]["sample_select"] for s in (None, "kmeans", "iid", "kmedoids")] == [
+        "kmeans",
+        "kmeans",
+        "iid",
+        "kmedoids",
+    ]
     samples = {s: np.array([a["samples"] for a in answers[s]["scenes"][0]["agents"]]) for s in answers}
     np.testing.assert_array_equal(samples[None], samples["kmeans"])
     assert not np.allclose(samples["iid"], samples["kmeans"])

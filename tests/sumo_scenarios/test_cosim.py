@@ -139,6 +139,10 @@ def test_the_sample_selection_is_asked_only_of_models_that_offer_it() -> None:
     config = CosimConfig(source=NetworkSource(scenario="roundabout"), sample_select="iid")
     assert (used_selection(config, wagdat), used_selection(config, cvm)) == ("iid", None)
     assert used_selection(CosimConfig(source=NetworkSource(scenario="roundabout")), wagdat) == "kmeans"
+    config = CosimConfig(source=NetworkSource(scenario="roundabout"), sample_select="kmedoids")
+    assert predict_payload(wagdat, 20, 10, 7, scenes, config.sample_select)["sample_select"] == "kmedoids"
+    with pytest.raises(UserError, match="--sample-select: must be one of iid, kmeans, kmedoids, got 'pam'"):
+        CosimConfig(source=NetworkSource(scenario="roundabout"), sample_select="pam")
 
 
 def test_choose_models_falls_back_to_builtins() -> None:

@@ -515,9 +515,10 @@ def test_learned_initial_steering_from_config_round_trips_and_old_files_load_wit
         SocialWaGDAT.from_config({"decoder": {"initial_steer_offset_rad": -0.1}}, EXTRA)
 
 
-def test_kmeans_selection_keeps_k_of_the_candidate_draws_and_leaves_the_mean_alone(tmp_path) -> None:
+@pytest.mark.parametrize("method", ["kmeans", "kmedoids"])
+def test_selection_keeps_k_of_the_candidate_draws_and_leaves_the_mean_alone(tmp_path, method: str) -> None:
     iid = _model()
-    km = _model(latent={"sample_select": "kmeans", "sample_candidates": 2.5})
+    km = _model(latent={"sample_select": method, "sample_candidates": 2.5})
     assert km.candidate_count(4) == 10 and iid.candidate_count(4) == 4 and km.candidate_count(1) == 3
     batch = _batch()
     candidates = _seeded(iid, batch, k=10)  # the same generator draws the same 10 prior samples
@@ -532,7 +533,7 @@ def test_kmeans_selection_keeps_k_of_the_candidate_draws_and_leaves_the_mean_alo
     # The setting travels with the checkpoint; a file without it samples i.i.d. as before.
     save_model(tmp_path / "km.pt", "wagdat", km)
     loaded = load_predictor(tmp_path / "km.pt")
-    assert isinstance(loaded, SocialWaGDAT) and loaded.config.latent.sample_select == "kmeans"
+    assert isinstance(loaded, SocialWaGDAT) and loaded.config.latent.sample_select == method
     torch.testing.assert_close(_seeded(loaded, batch, k=4), kept, atol=0, rtol=0)
     payload = torch.load(tmp_path / "km.pt", weights_only=True)
     del payload["config"]["latent"]["sample_select"], payload["config"]["latent"]["sample_candidates"]
@@ -561,6 +562,10 @@ def test_a_call_may_override_the_sample_selection_either_way() -> None:
     as_km = _model(latent={"sample_select": "kmeans"})
     torch.testing.assert_close(_seeded(iid, batch, k=4, sample_select="kmeans"), _seeded(as_km, batch, k=4))
     assert not torch.equal(_seeded(iid, batch, k=4, sample_select="kmeans"), _seeded(iid, batch, k=4))
+    as_kmedoids = _model(latent={"sample_select": "kmedoids", "sample_candidates": 2.5})
+    by_kmedoids = _seeded(km, batch, k=4, sample_select="kmedoids")
+    torch.testing.assert_close(by_kmedoids, _seeded(as_kmedoids, batch, k=4), atol=0, rtol=0)
+    torch.testing.assert_close(_seeded(as_kmedoids, batch, k=4, sample_select="kmeans"), _seeded(km, batch, k=4))
     with pytest.raises(ValueError, match="sample_select"):
         iid.predict(batch, 2, sample_select="nms")  # type: ignore[arg-type]
 
@@ -663,7 +668,7 @@ def test_checkpoint_average_command_writes_the_mean_of_the_weights(tmp_path, cap
 def test_progress_order_pairs_the_agents_samples_by_distance_and_keeps_each_set(tmp_path) -> None:
     batch = _batch()
     agent = batch.agent_mask.bool()
-    for select in ("iid", "kmeans"):
+    for select in ("iid", "kmeans", "kmedoids"):
         drawn = _model(latent={"sample_select": select})
         ordered = _model(latent={"sample_select": select, "sample_order": "progress"})
         a, b = _seeded(drawn, batch, k=5)[agent], _seeded(ordered, batch, k=5)[agent]  # [M, K, T, 3] world poses
@@ -692,7 +697,7 @@ def test_progress_order_pairs_the_agents_samples_by_distance_and_keeps_each_set(
 
 def test_sobol_noise_changes_the_draws_not_the_single_sample(tmp_path) -> None:
     batch = _batch()
-    for select in ("iid", "kmeans"):
+    for select in ("iid", "kmeans", "kmedoids"):
         random = _model(latent={"sample_select": select})
         sobol = _model(latent={"sample_select": select, "sample_noise": "sobol"})
         assert (random.sample_noise, sobol.sample_noise) == ("random", "sobol")
