@@ -28,6 +28,7 @@ from typing import Any
 
 import torch
 
+from wagdat.config import SAMPLE_NOISES, SAMPLE_ORDERS, SAMPLE_SELECTS
 from wagdat.errors import UserError
 from wagdat.io import atomic_write_bytes
 from wagdat.predictor import Predictor
@@ -163,6 +164,13 @@ def set_sampling(
     """
     if select is None and candidates is None and order is None and noise is None:
         raise UserError("nothing to set: give --select, --candidates, --order or --noise")
+    for flag, value, choices in (
+        ("--select", select, SAMPLE_SELECTS),
+        ("--order", order, SAMPLE_ORDERS),
+        ("--noise", noise, SAMPLE_NOISES),
+    ):
+        if value is not None and value not in choices:
+            raise UserError(f"{flag}: must be one of {', '.join(choices)}, got {value!r}")
     payload, version = read_checkpoint(source)
     if payload["predictor"] != "wagdat":
         raise UserError(f"{source}: a {payload['predictor']!r} checkpoint; sample selection is Social-WaGDAT's")

@@ -612,10 +612,10 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
     torch.save({**payload, "predictor": "mm-mlp"}, tmp_path / "other.pt")
     capsys.readouterr()
     for argv, message in (
-        ((str(tmp_path / "iid.pt"), "--select", "nms"), "sample_select"),
+        ((str(tmp_path / "iid.pt"), "--select", "nms"), "--select: must be one of iid, kmeans, kmedoids, got 'nms'"),
         ((str(tmp_path / "iid.pt"), "--candidates", "0.5"), "sample_candidates"),
-        ((str(tmp_path / "iid.pt"), "--order", "speed"), "sample_order"),
-        ((str(tmp_path / "iid.pt"), "--noise", "halton"), "sample_noise"),
+        ((str(tmp_path / "iid.pt"), "--order", "speed"), "--order: must be one of draw, progress, got 'speed'"),
+        ((str(tmp_path / "iid.pt"), "--noise", "halton"), "--noise: must be one of random, sobol, got 'halton'"),
         ((str(tmp_path / "iid.pt"),), "nothing to set"),
         ((str(tmp_path / "other.pt"), "--select", "iid"), "'mm-mlp' checkpoint"),
         ((str(tmp_path / "missing.pt"), "--select", "iid"), "checkpoint not found"),
