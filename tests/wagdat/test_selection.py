@@ -78,14 +78,14 @@ def _cost(dist: torch.Tensor, kept: list[int]) -> float:
     return float(dist[:, kept].min(dim=1).values.sum())
 
 
-def test_kmedoids_ends_where_no_single_swap_helps_and_never_loses_to_its_start() -> None:
+@pytest.mark.parametrize("k", [1, 3])
+def test_kmedoids_ends_where_no_single_swap_helps_and_never_loses_to_its_start(k: int) -> None:
     """Checked by brute force: after the swaps no exchange of one kept point for another point lowers a row's cost
     (PAM's local optimum), from the greedy start or any other, and the cost is never above the start's; on most
-    of these small rows it is the best of all subsets."""
+    of these small rows it is the best of all subsets (with k = 1, on every row: the point nearest all others)."""
     g = torch.Generator().manual_seed(5)
     traj = torch.randn(40, 9, 3, 2, generator=g).cumsum(dim=2) * torch.rand(40, 9, 1, 1, generator=g)
     dist = ade_distances(traj)
-    k = 3
     greedy = greedy_medoids(dist, k)
     random_start = torch.stack([torch.randperm(9, generator=g)[:k] for _ in range(40)])
     optimal = 0
@@ -98,7 +98,7 @@ def test_kmedoids_ends_where_no_single_swap_helps_and_never_loses_to_its_start()
             for j, c in itertools.product(range(k), set(range(9)) - set(kept)):
                 assert _cost(dist[m], kept[:j] + [c] + kept[j + 1 :]) >= cost * (1 - 2e-5)
             optimal += cost <= min(_cost(dist[m], list(c)) for c in itertools.combinations(range(9), k)) + 1e-5
-    assert optimal >= 0.8 * 80
+    assert optimal >= (80 if k == 1 else 0.8 * 80)
     assert torch.equal(kmedoids(dist, greedy, swaps=0), greedy)
 
 
