@@ -69,7 +69,10 @@ def main(argv: list[str] | None = None) -> int:
     own = model.config
     other = own
     if args.against is not None:
-        latent = dataclasses.replace(own.latent, sample_select=select, sample_candidates=float(factor))
+        try:
+            latent = dataclasses.replace(own.latent, sample_select=select, sample_candidates=float(factor))
+        except ValueError as exc:
+            raise SystemExit(f"--against {args.against}: {exc}") from None
         other = dataclasses.replace(own, latent=latent)
 
     def run(batch, default: bool) -> tuple[torch.Tensor, float]:
