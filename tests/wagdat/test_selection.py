@@ -45,6 +45,15 @@ def test_kmeans_indices_are_distinct_even_for_duplicate_points() -> None:
     assert sorted(kmeans_medoids(torch.randn(1, 5, 3), 5)[0].tolist()) == [0, 1, 2, 3, 4]
 
 
+def test_kmedoids_indices_are_distinct_even_for_duplicate_samples() -> None:
+    traj = torch.zeros(2, 6, 3, 2)  # a standing vehicle: every candidate the same, every distance 0
+    out = select_representatives(traj, 4, "kmedoids")
+    assert out.shape == (2, 4, 3, 2)
+    dist = ade_distances(traj)
+    idx = kmedoids(dist, greedy_medoids(dist, 4))
+    assert idx.tolist() == [[0, 1, 2, 3]] * 2  # the first ones, and no swap: none lowers a zero cost
+
+
 @pytest.mark.parametrize("method", ["kmeans", "kmedoids"])
 def test_selected_samples_are_input_samples_chosen_per_agent_alone(method: str) -> None:
     g = torch.Generator().manual_seed(1)
