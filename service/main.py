@@ -27,6 +27,7 @@ from service.settings import Settings
 from service.state import ServiceState
 from wagdat import __version__
 from wagdat.errors import UserError
+from wagdat.memory import retain_freed_memory
 
 logger = logging.getLogger(__name__)
 
@@ -43,9 +44,11 @@ class ServiceStartupError(RuntimeError):
     """Start-up failed (a missing or corrupt checkpoint...); the message is one line for the operator."""
 
 
-def _init_inference_thread(threads: int) -> None:
+def _init_inference_thread(threads: int, retain_memory: bool) -> None:
     if threads > 0:
         torch.set_num_threads(threads)
+    if retain_memory and not retain_freed_memory():
+        logger.info("retain_freed_memory: not glibc's malloc here; freed memory goes back to the system")
 
 
 @asynccontextmanager
@@ -57,7 +60,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         max_workers=1,
         thread_name_prefix="wagdat-inference",
         initializer=_init_inference_thread,
-        initargs=(s.torch_threads,),
+        initargs=(s.torch_threads, s.retain_freed_memory),
     )
     state.executor = executor
     try:

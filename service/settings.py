@@ -46,6 +46,9 @@ class Settings(BaseSettings):
         api_token: when set (non-empty), every endpoint but ``/healthz`` and ``/readyz`` needs
             ``Authorization: Bearer <token>``.
         torch_threads: ``torch.set_num_threads`` for the inference thread (0: torch's default).
+        retain_freed_memory: keep freed memory in the process for the next forward pass instead of returning it to
+            the system (glibc only, ``wagdat.memory``): no page faults on every pass's fresh tensors; the process
+            keeps its peak heap.
         graceful_timeout_s: how long shutdown waits for in-flight requests, seconds.
         keep_alive_s: how long an idle HTTP/1.1 connection stays open, seconds. Longer than a client's own
             keep-alive expiry (httpx: 5 s), so the server never closes a connection a client is about to reuse
@@ -72,6 +75,7 @@ class Settings(BaseSettings):
     retry_after_s: Annotated[int, Field(ge=1)] = 1
     api_token: SecretStr | None = None
     torch_threads: Annotated[int, Field(ge=0, le=1024)] = 0
+    retain_freed_memory: bool = True
     graceful_timeout_s: Annotated[int, Field(ge=1)] = 30
     keep_alive_s: Annotated[int, Field(ge=1)] = 75
 
