@@ -26,6 +26,7 @@ from validation_scenes import add_scene_arguments, agents_with_future, open_scen
 
 from wagdat.config import SAMPLE_NOISES
 from wagdat.model import SocialWaGDAT
+from wagdat.selection import METHODS
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -41,8 +42,8 @@ def main(argv: list[str] | None = None) -> int:
     selects = [s.strip() for s in args.select.split(",") if s.strip()]
     if not noises or any(n not in SAMPLE_NOISES for n in noises):
         raise SystemExit(f"--noise: one or more of {', '.join(SAMPLE_NOISES)}, got {args.noise!r}")
-    if not selects or any(s not in ("kmeans", "kmedoids") for s in selects):
-        raise SystemExit(f"--select: kmeans, kmedoids or both, got {args.select!r}")
+    if not selects or any(s not in METHODS for s in selects):
+        raise SystemExit(f"--select: one or more of {', '.join(METHODS)}, got {args.select!r}")
     if not factors or any(not 1.0 <= f <= 4.0 for f in factors) or args.seeds < 1:
         raise SystemExit("--factors in [1, 4] and --seeds >= 1 are required")
     k = args.num_samples

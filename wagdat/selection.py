@@ -30,6 +30,8 @@ import math
 import torch
 from torch import Tensor
 
+# The selections that keep K of more candidates (latent.sample_select but "iid").
+METHODS = ("kmeans", "kmedoids")
 KMEANS_ITERATIONS = 10
 KMEDOIDS_SWAPS = 8  # rounds of K-medoids swaps at most (one swap per agent each)
 TIE_BREAK = 1e-3
@@ -270,8 +272,8 @@ def select_representatives(trajectories: Tensor, k: int, method: str = "kmeans")
     """
     m, s, t, p = trajectories.shape
     _check_k(k, s)
-    if method not in ("kmeans", "kmedoids"):
-        raise ValueError(f"method must be 'kmeans' or 'kmedoids', got {method!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be {' or '.join(map(repr, METHODS))}, got {method!r}")
     if s == k:
         return trajectories
     if method == "kmedoids":
