@@ -13,9 +13,10 @@ bicycle rollout on numpy arrays, ``BicycleDecoder.numpy_inference``) against a r
 process (the machine may be shared: compare the two columns of one run only), and prints the mean time per scene
 of each, their ratio and the largest position difference between the two. The reference is the training path
 (both off; ``--reference training``, the default) or the training path's GRU alone (``--reference gru``).
-``--against-iid`` times, the same way, the checkpoint's own ``latent.sample_select`` (K-means selection from
+``--against-iid`` times, the same way, the checkpoint's own ``latent.sample_select`` (K-medoids selection from
 more candidates, for the shipped model) against plain i.i.d. draws, both on the numpy rollout; ``--against
-SELECT:FACTOR`` against that selection and candidate factor instead (``kmeans:1.6``: the shipped model's).
+SELECT:FACTOR`` against that selection and candidate factor instead (``kmeans:1.6``: the model shipped before
+session 20).
 """
 
 from __future__ import annotations

@@ -168,7 +168,7 @@ PREDICT_RESPONSE_EXAMPLE: JsonDict = {
     "dt": 0.5,
     "horizon_steps": 2,
     "num_samples": 1,
-    "sample_select": "kmeans",
+    "sample_select": "kmedoids",
     "scenes": [
         {
             "scene_id": "roundabout-t120",
@@ -250,7 +250,7 @@ MODELS_EXAMPLE: JsonDict = {
             "horizon_steps": 10,
             "uses_context": True,
             "context_maps": ["roundabout"],
-            "sample_select": "kmeans",
+            "sample_select": "kmedoids",
             "sample_order": "progress",
             "sample_noise": "sobol",
             "default": True,
