@@ -1,9 +1,9 @@
-"""Best-of-K under each way of sampling: prior noise (random or Sobol') x selection x candidates per kept sample.
+"""Best-of-K under each way of sampling: prior noise (random, Sobol', quantile) x selection x candidates per sample.
 
 Usage::
 
     python benchmarks/sample_selection.py [--checkpoint models/wagdat.pt] [--dataset data/sumo] [--split val]
-        [--scenes 96] [--noise random,sobol] [--factors 1,1.25,1.6,2] [--select kmeans,kmedoids] [--seeds 3]
+        [--scenes 96] [--noise random,sobol,quantile] [--factors 1,1.25,1.6,2] [--select kmeans,kmedoids] [--seeds 3]
 
 For the first ``--scenes`` scenes of each network of the split, runs ``predict`` once per column and seed with
 ``latent.sample_noise`` set to the column's noise and, for a factor f > 1, ``sample_select`` set to the column's

@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 from pydantic.config import JsonDict
 
 from service.settings import CONTRACT_MAX_AGENTS, CONTRACT_MAX_SAMPLES, CONTRACT_MAX_SCENES
-from wagdat.config import SampleSelect
+from wagdat.config import SampleNoise, SampleSelect
 
 # Coordinates beyond this many metres (or radians) are rejected: float32 inference loses all precision there.
 MAX_ABS_COORDINATE = 1e7
@@ -225,12 +225,13 @@ class ModelDescription(BaseModel):
             "agents' samples pair at random); null: the model's own order (baselines)"
         ),
     )
-    sample_noise: Literal["random", "sobol"] | None = Field(
+    sample_noise: SampleNoise | None = Field(
         None,
         description=(
             "'sobol': each agent's prior draws are a scrambled Sobol' point set (randomised quasi-Monte Carlo: "
-            "they cover the distribution evenly); 'random': independent draws; null: not a latent-sampling model "
-            "(baselines)"
+            "they cover the distribution evenly); 'quantile': the same, with a fixed design along each agent's "
+            "principal latent axis (the draws cover the decoded distribution the way selection from more "
+            "candidates does); 'random': independent draws; null: not a latent-sampling model (baselines)"
         ),
     )
     default: bool

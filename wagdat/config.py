@@ -36,8 +36,10 @@ SAMPLE_SELECTS: tuple[SampleSelect, ...] = ("iid", "kmeans", "kmedoids")
 SampleOrder = Literal["draw", "progress"]
 SAMPLE_ORDERS: tuple[SampleOrder, ...] = ("draw", "progress")
 # Where the prior draws' standard-normal noise comes from (LatentConfig.sample_noise).
-SampleNoise = Literal["random", "sobol"]
-SAMPLE_NOISES: tuple[SampleNoise, ...] = ("random", "sobol")
+SampleNoise = Literal["random", "sobol", "quantile"]
+SAMPLE_NOISES: tuple[SampleNoise, ...] = ("random", "sobol", "quantile")
+VarietyNoise = Literal["random", "sobol"]  # training's variety samples (loss.variety_noise)
+VARIETY_NOISES: tuple[VarietyNoise, ...] = ("random", "sobol")
 VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K", "T+C+K-noatt")
 
 
@@ -197,7 +199,12 @@ class LatentConfig:
             draws a scrambled Sobol' point set, ``wagdat.qmc``; each draw is still N(0, I), but the set covers the
             prior evenly instead of clumping). On the SUMO validation scenes it lowered minADE_20 of i.i.d. draws
             by 7-12 % and, under K-means selection, let fewer candidates (x1.6) do better than twice as many
-            random ones (README, "Prior noise").
+            random ones (README, "Prior noise"); or ``"quantile"`` (our addition: Sobol' noise whose column along
+            each agent's principal latent axis, the one the decoder's input weights times the prior's standard
+            deviation make largest, is a fixed design between the midpoint quantiles and the K-median quantizer
+            of N(0, 1), ``wagdat.qmc.quantile_points``: for the nearly one-dimensional trained latent that covers
+            the decoded distribution the way selection from more candidates does, without decoding them; README
+            "Quantile noise"). The design's draws are no longer a random sample of the prior.
     """
 
     latent_dim: int = 32
@@ -369,12 +376,12 @@ class LossConfig:
     mode_weight: float = 0.1
     mode_assignment: Literal["posterior", "winner"] = "posterior"
     point_weight: float = 1.0
-    variety_noise: SampleNoise = "random"
+    variety_noise: VarietyNoise = "random"
     kl_free_bits: float = 0.0
 
     def __post_init__(self) -> None:
         _choice("loss.variety_distance", self.variety_distance, ("squared", "euclidean"))
-        _choice("loss.variety_noise", self.variety_noise, SAMPLE_NOISES)
+        _choice("loss.variety_noise", self.variety_noise, VARIETY_NOISES)
         _choice("loss.mode_assignment", self.mode_assignment, ("posterior", "winner"))
         names = (
             "gamma",

@@ -38,7 +38,7 @@ from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
 from wagdat.nn.features import FeatureExtractor, mlp, rotate
 from wagdat.nn.gdat import GDATEncoder
 from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals, torch_normals
-from wagdat.qmc import sobol_normals
+from wagdat.qmc import sobol_normals, with_quantile_axis
 from wagdat.registry import register_model
 from wagdat.selection import candidate_count, order_by_progress, select_representatives
 
@@ -411,7 +411,7 @@ class SocialWaGDAT(nn.Module):
                 z = mean if self.point_latent is None else mean + self.point_latent(v_h)[:, None]
             else:
                 per_scene = scene_generators(generator, b)
-                sobol = self.config.latent.sample_noise == "sobol"
+                sobol = self.config.latent.sample_noise in ("sobol", "quantile")
                 single = generator if isinstance(generator, torch.Generator) else None  # when per_scene is None
                 if per_scene is None and not sobol:
                     noise = torch.randn(m, draws, zdim, generator=single, device=mean.device, dtype=mean.dtype)
@@ -421,6 +421,8 @@ class SocialWaGDAT(nn.Module):
                     draw = sobol_normals if sobol else torch_normals
                     scene_draws = scene_normals(per_scene, agent, lambda c: (c, draws, zdim), mean.dtype, draw)
                     noise = torch.cat(scene_draws).to(mean.device)
+                if self.config.latent.sample_noise == "quantile":
+                    noise = with_quantile_axis(noise, self._principal_latent_axis(logvar))
                 z = reparameterize(mean, logvar, noise)
             local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
             if draws > num_samples:
@@ -431,6 +433,14 @@ class SocialWaGDAT(nn.Module):
                 local = order_by_progress(local)
             return self._to_world(out, agent, local, origin, yaw)
 
+    def _principal_latent_axis(self, logvar: Tensor) -> Tensor:
+        """Each agent's latent axis that moves its decoded samples most, ``[M]`` from the draws' ``logvar [M, S, Z]``:
+        the largest of the decoder's input weights on that axis (the column norm) times the prior's standard
+        deviation along it (``latent.sample_noise = "quantile"`` puts its design there)."""
+        zdim = logvar.shape[-1]
+        weights = self.decoder.core.gru.weight_ih_l0[:, -zdim:].norm(dim=0)  # [Z]: z enters the GRU's first step
+        return (weights * (0.5 * logvar).exp().mean(dim=1)).argmax(dim=-1)
+
     @property
     def sample_select(self) -> SampleSelect:
         """``latent.sample_select``: how ``predict`` picks its samples unless told otherwise (the service lists it)."""
@@ -438,7 +448,8 @@ class SocialWaGDAT(nn.Module):
 
     @property
     def sample_noise(self) -> SampleNoise:
-        """``latent.sample_noise``: independent ("random") or quasi-random ("sobol") prior noise."""
+        """``latent.sample_noise``: independent ("random"), quasi-random ("sobol") or quasi-random with a fixed design
+        along each agent's principal latent axis ("quantile") prior noise."""
         return self.config.latent.sample_noise
 
     @property

@@ -1,4 +1,4 @@
-"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"``).
+"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"``, and ``"quantile"`` at the end).
 
 K independent standard-normal draws leave gaps and clumps: with 32 latent dimensions and a few dozen draws per
 agent, some regions of the prior get two draws and others none. A scrambled Sobol' point set spreads the same
@@ -18,6 +18,10 @@ lookup table of 2^b entries per agent and coordinate holds it (built by doubling
 
 With S draws that are not a power of two, the first S points of the 2^b-point net are used (still stratified, less
 evenly). Draws come from ``generator`` only, so a seeded request repeats.
+
+``"quantile"`` keeps that noise but sets each agent's principal latent axis to a fixed one-dimensional design
+(``quantile_points``, ``with_quantile_axis``): the trained latent is nearly one-dimensional, and along one axis a
+best-of-K design is known (the K-median quantizer), where a Sobol' set is balanced only for 2^b draws.
 """
 
 from __future__ import annotations
@@ -75,3 +79,53 @@ def sobol_normals(
     noise = torch.erfinv(2.0 * u.clamp(_U_MARGIN, 1.0 - _U_MARGIN) - 1.0) * math.sqrt(2.0)
     order = torch.rand(m, s, generator=generator).argsort(dim=1)  # a random order of each row's points
     return noise.gather(1, order[..., None].expand(-1, -1, d)).to(dtype)
+
+
+# latent.sample_noise = "quantile": the share of the way from the midpoint quantiles to the K-median quantizer that
+# the design's points go (chosen on the SUMO validation scenes with a one-off script, README "Quantile noise": 0.5 /
+# 0.75 / 1 gave minADE_20 0.3840 / 0.3838 / 0.3836 m on RA, 0.0859 / 0.0860 / 0.0870 on UI, 0.3331 / 0.3300 / 0.3278
+# on HR).
+QUANTILE_SPREAD = 0.75
+# Lloyd iterations for the K-median quantizer, from its high-resolution approximation (points at the quantiles of
+# N(0, 2): density ~ f^(1/2)): converged to 1e-11 for 20 points, within 0.002 / 0.005 / 0.008 (of the N(0, 1) scale)
+# for 64 / 100 / 400 (against 200,000 iterations; Lloyd's iteration settles slowest in the tails).
+_LLOYD_ITERATIONS = 1000
+
+
+@functools.lru_cache(maxsize=64)
+def quantile_points(draws: int) -> Tensor:
+    """The ``draws`` standard-normal values of the one-axis design, ascending (float64 ``[S]``).
+
+    The K-median quantizer of N(0, 1) (the S points that minimise ``E min_k |z - q_k|``: best-of-S absolute
+    error along one axis) is reached by Lloyd's iteration: cells bounded halfway between neighbouring points, each
+    point the median of its cell. The design goes ``QUANTILE_SPREAD`` of the way to it from the midpoint quantiles
+    ``Phi^-1((k + 1/2) / S)``, which are narrower. Cached per ``draws`` (~0.1 s the first time).
+    """
+    if draws < 1:
+        raise ValueError(f"draws must be >= 1, got {draws}")
+    k = torch.arange(draws, dtype=torch.float64)
+    mid = torch.special.ndtri((k + 0.5) / draws)
+    q = math.sqrt(2.0) * mid
+    inf = torch.tensor([math.inf], dtype=torch.float64)
+    for _ in range(_LLOYD_ITERATIONS):
+        cdf = torch.special.ndtr(torch.cat([-inf, (q[1:] + q[:-1]) / 2, inf]))
+        q = torch.special.ndtri((cdf[:-1] + cdf[1:]) / 2)
+    return mid + QUANTILE_SPREAD * (q - mid)
+
+
+def with_quantile_axis(noise: Tensor, axis: Tensor) -> Tensor:
+    """``noise [M, S, D]`` with each row's column ``axis[m]`` replaced by the S design points (``quantile_points``).
+
+    The points take the rank order of the values they replace, so their pairing with the other columns stays the
+    noise's own (random for Sobol' noise) and no random bits are drawn: the same noise gives the same result.
+    """
+    m, s, d = noise.shape
+    if m == 0 or s == 0 or d == 0:
+        return noise
+    if axis.shape != (m,):
+        raise ValueError(f"axis must be [{m}], got {tuple(axis.shape)}")
+    index = axis.to(device=noise.device, dtype=torch.long)[:, None, None].expand(m, s, 1)
+    column = noise.gather(2, index)[..., 0]  # [M, S]
+    ranks = column.argsort(dim=1).argsort(dim=1)
+    values = quantile_points(s).to(device=noise.device, dtype=noise.dtype)[ranks]  # [M, S]
+    return noise.scatter(2, index, values[..., None])

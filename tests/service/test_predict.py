@@ -106,6 +106,22 @@ def _wagdat(select: str) -> Any:
     return model
 
 
+async def test_a_model_with_quantile_noise_is_listed_and_answers(settings: Settings) -> None:
+    from wagdat.model import SocialWaGDAT
+
+    torch.manual_seed(0)
+    extra = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
+    latent = {"sample_select": "kmedoids", "sample_noise": "quantile"}
+    model = SocialWaGDAT.from_config({"variant": "T", "latent": latent}, extra).eval()
+    scene = [[agent("a", STRAIGHT), agent("b", [[5.0, 3.0], [5.0, 2.0], [5.0, 1.0]])]]
+    async with client_for(settings, make_registry(model)) as c:
+        (listed,) = (await c.get("/v1/models")).json()["models"]
+        assert (listed["sample_select"], listed["sample_noise"]) == ("kmedoids", "quantile")
+        r = await c.post("/predict", json=body(scene, num_samples=4, seed=3))
+        assert r.status_code == 200, r.text
+        assert np.isfinite(np.array(r.json()["scenes"][0]["agents"][0]["samples"])).all()
+
+
 async def test_a_request_picks_the_sample_selection_of_a_model_that_offers_it(settings: Settings) -> None:
     km, fake = _wagdat("kmeans"), FakeCVM()
     scene = [[agent("a", STRAIGHT), agent("b", [[5.0, 3.0], [5.0, 2.0], [5.0, 1.0]])]]

@@ -570,6 +570,39 @@ def test_a_call_may_override_the_sample_selection_either_way() -> None:
         iid.predict(batch, 2, sample_select="nms")  # type: ignore[arg-type]
 
 
+def test_quantile_noise_puts_the_design_on_each_agents_principal_latent_axis(monkeypatch) -> None:
+    """``latent.sample_noise = "quantile"``: the Sobol' draws, with each agent's most decoder-sensitive latent axis
+    (input weight norm x prior standard deviation) set to the fixed design; the other axes as drawn."""
+    from wagdat import model as model_module
+    from wagdat.qmc import quantile_points
+
+    sobol, quantile = _model(latent={"sample_noise": "sobol"}), _model(latent={"sample_noise": "quantile"})
+    zdim = quantile.config.latent.latent_dim
+    with torch.no_grad():  # axis 5 drives the decoder, for every agent
+        quantile.decoder.core.gru.weight_ih_l0[:, -zdim:].mul_(0.1)
+        quantile.decoder.core.gru.weight_ih_l0[:, -zdim + 5].mul_(50.0)
+    sobol.load_state_dict(quantile.state_dict())
+    logvar = torch.zeros(3, 4, zdim)
+    assert quantile._principal_latent_axis(logvar).tolist() == [5, 5, 5]
+    logvar[1, :, 9] = 12.0  # a prior 400x wider along axis 9 for the second agent
+    assert quantile._principal_latent_axis(logvar).tolist() == [5, 9, 5]
+    drawn: list[torch.Tensor] = []
+    real = model_module.reparameterize
+    monkeypatch.setattr(model_module, "reparameterize", lambda m, lv, n: drawn.append(n) or real(m, lv, n))
+    batch = _batch()
+    a, b = _seeded(sobol, batch, k=8), _seeded(quantile, batch, k=8)
+    plain, designed = drawn
+    assert not torch.equal(a, b)
+    design = quantile_points(8).float()
+    axes = [d for d in range(zdim) if d != 5]
+    assert plain.shape == designed.shape == (int(batch.agent_mask.sum()), 8, zdim)
+    for m in range(plain.shape[0]):
+        torch.testing.assert_close(designed[m, :, 5].sort().values, design, atol=0, rtol=0)
+        assert torch.equal(designed[m, :, 5].argsort(), plain[m, :, 5].argsort())  # paired as drawn
+        assert torch.equal(designed[m][:, axes], plain[m][:, axes])
+    torch.testing.assert_close(_seeded(quantile, batch, k=8), b, atol=0, rtol=0)  # reproducible with the seed
+
+
 def _cli(*argv: str) -> int:
     from wagdat.cli import main
 
@@ -615,7 +648,7 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
         ((str(tmp_path / "iid.pt"), "--select", "nms"), "--select: must be one of iid, kmeans, kmedoids, got 'nms'"),
         ((str(tmp_path / "iid.pt"), "--candidates", "0.5"), "sample_candidates"),
         ((str(tmp_path / "iid.pt"), "--order", "speed"), "--order: must be one of draw, progress, got 'speed'"),
-        ((str(tmp_path / "iid.pt"), "--noise", "halton"), "--noise: must be one of random, sobol, got 'halton'"),
+        ((str(tmp_path / "iid.pt"), "--noise", "halton"), "--noise: must be one of random, sobol, quantile, got"),
         ((str(tmp_path / "iid.pt"),), "nothing to set"),
         ((str(tmp_path / "other.pt"), "--select", "iid"), "'mm-mlp' checkpoint"),
         ((str(tmp_path / "missing.pt"), "--select", "iid"), "checkpoint not found"),

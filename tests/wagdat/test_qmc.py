@@ -1,11 +1,11 @@
-"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"``)."""
+"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"`` and ``"quantile"``)."""
 
 from __future__ import annotations
 
 import pytest
 import torch
 
-from wagdat.qmc import sobol_normals
+from wagdat.qmc import QUANTILE_SPREAD, quantile_points, sobol_normals, with_quantile_axis
 
 
 def _strata(noise: torch.Tensor, bins: int) -> torch.Tensor:
@@ -58,3 +58,54 @@ def test_draws_repeat_with_the_seed_only() -> None:
     assert torch.equal(a, b) and not torch.allclose(a, c)
     assert not torch.allclose(a[0], a[1])  # rows get their own randomisation
     assert float(a.abs().max()) < 5.4  # u is kept 2^-24 from 0 and 1: at most 5.3 standard deviations
+
+
+def _kmedian_residual(q: torch.Tensor) -> torch.Tensor:
+    """How far each point is from the median of its cell (cells bounded halfway between neighbouring points)."""
+    inf = torch.tensor([float("inf")], dtype=torch.float64)
+    cdf = torch.special.ndtr(torch.cat([-inf, (q[1:] + q[:-1]) / 2, inf]))
+    return (torch.special.ndtri((cdf[:-1] + cdf[1:]) / 2) - q).abs()
+
+
+@pytest.mark.parametrize("draws", [1, 2, 20, 32, 100])
+def test_quantile_points_lie_between_the_midpoint_quantiles_and_the_kmedian_quantizer(draws: int) -> None:
+    q = quantile_points(draws)
+    assert q.shape == (draws,) and q.dtype == torch.float64
+    assert bool((q[1:] > q[:-1]).all()) if draws > 1 else float(q[0]) == 0.0
+    torch.testing.assert_close(q, -q.flip(0), rtol=0, atol=1e-12)  # symmetric about the prior's mean
+    mid = torch.special.ndtri((torch.arange(draws, dtype=torch.float64) + 0.5) / draws)
+    kmedian = mid + (q - mid) / QUANTILE_SPREAD  # the quantizer the design is a share of the way to
+    assert float(_kmedian_residual(kmedian).max()) < (1e-6 if draws <= 32 else 1e-3)
+    # Wider than the midpoint quantiles (the quantizer's tail cells are wider than equal-probability ones; with two
+    # points both are the half-lines' medians).
+    assert draws < 3 or float(q[-1]) > float(mid[-1])
+
+
+def test_the_kmedian_quantizer_beats_the_midpoint_quantiles_on_best_of_k() -> None:
+    """What the design is for: with 20 points, the mean distance from N(0, 1) draws to the nearest point."""
+    z = torch.randn(200_000, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
+    mid = torch.special.ndtri((torch.arange(20, dtype=torch.float64) + 0.5) / 20)
+    kmedian = mid + (quantile_points(20) - mid) / QUANTILE_SPREAD
+
+    def error(points: torch.Tensor) -> float:
+        return float((z[:, None] - points[None]).abs().min(dim=1).values.mean())
+
+    assert error(kmedian) < error(quantile_points(20)) < error(mid)
+
+
+def test_the_quantile_axis_takes_the_design_in_the_rank_order_of_the_values_it_replaces() -> None:
+    noise = sobol_normals((4, 20, 6), torch.Generator().manual_seed(2))
+    axis = torch.tensor([0, 5, 2, 0])
+    out = with_quantile_axis(noise, axis)
+    q = quantile_points(20).float()
+    for m, a in enumerate(axis.tolist()):
+        torch.testing.assert_close(out[m, :, a].sort().values, q)
+        assert torch.equal(out[m, :, a].argsort(), noise[m, :, a].argsort())  # the pairing with the rest kept
+        others = [d for d in range(6) if d != a]
+        assert torch.equal(out[m][:, others], noise[m][:, others])
+    assert torch.equal(with_quantile_axis(noise, axis), out)  # no random bits: the same noise, the same result
+    assert with_quantile_axis(noise[:0], axis[:0]).shape == (0, 20, 6)
+    with pytest.raises(ValueError, match=r"axis must be \[4\]"):
+        with_quantile_axis(noise, axis[:3])
+    with pytest.raises(ValueError, match="draws must be >= 1"):
+        quantile_points(0)

@@ -25,6 +25,7 @@ def _predictor(name: str) -> Predictor:
             "wagdat": {},
             "wagdat-kmeans": {"sample_select": "kmeans"},
             "wagdat-sobol": {"sample_select": "kmeans", "sample_noise": "sobol"},
+            "wagdat-quantile": {"sample_select": "kmeans", "sample_noise": "quantile"},
         }[name]
         model = SocialWaGDAT.from_config({"variant": "T+C+K", "latent": latent}, EXTRA).eval()
         torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)  # as after training (a fresh head is 0)
@@ -53,7 +54,7 @@ def _gens(*seeds: int) -> list[torch.Generator | None]:
     return [torch.Generator().manual_seed(s) for s in seeds]
 
 
-@pytest.mark.parametrize("name", ["wagdat", "wagdat-kmeans", "wagdat-sobol", "cvm-s", "p-lstm"])
+@pytest.mark.parametrize("name", ["wagdat", "wagdat-kmeans", "wagdat-sobol", "wagdat-quantile", "cvm-s", "p-lstm"])
 def test_scene_samples_do_not_depend_on_the_batch(name: str) -> None:
     predictor = _predictor(name)
     batch = synthetic_batch(3, 5, 4, 6, generator=torch.Generator().manual_seed(3), spread_m=25.0).without_future()
