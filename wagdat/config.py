@@ -204,7 +204,8 @@ class LatentConfig:
             deviation make largest, is a fixed design between the midpoint quantiles and the K-median quantizer
             of N(0, 1), ``wagdat.qmc.quantile_points``: for the nearly one-dimensional trained latent that covers
             the decoded distribution the way selection from more candidates does, without decoding them; README
-            "Quantile noise"). The design's draws are no longer a random sample of the prior.
+            "Quantile noise"). The design's draws are no longer a random sample of the prior. Not with
+            ``prior = "modes"``, whose draws visit the modes in turn.
     """
 
     latent_dim: int = 32
@@ -244,6 +245,10 @@ class LatentConfig:
             raise ValueError(f"latent.sample_candidates must be in [1, 4], got {self.sample_candidates!r}")
         _choice("latent.sample_order", self.sample_order, SAMPLE_ORDERS)
         _choice("latent.sample_noise", self.sample_noise, SAMPLE_NOISES)
+        if self.sample_noise == "quantile" and self.prior == "modes":
+            # The design spreads an agent's draws along one axis of one Gaussian; the mixture's draws visit its
+            # modes in turn, so there is no such set of draws to spread.
+            raise ValueError("latent.sample_noise = 'quantile' needs a single-Gaussian prior ('standard' or 'history')")
 
 
 @dataclass(frozen=True)

@@ -8,41 +8,47 @@ import sys
 
 import pytest
 
+# A decoder-like pass straight through glibc's malloc: eight 2 MB blocks alive at once (the size of a GRU state
+# of ~1200 rows), written, then all freed; the next pass allocates them again. Through ctypes, so no other
+# allocator (torch's, Python's) adds allocations of its own.
 SCRIPT = """
-import resource, sys
-import torch
+import ctypes, resource, sys
 from wagdat.memory import retain_freed_memory
 took = retain_freed_memory() if sys.argv[1] == "retain" else None
-w = torch.randn(128, 384)
+libc = ctypes.CDLL(None)
+libc.malloc.restype = ctypes.c_void_p
+libc.malloc.argtypes = [ctypes.c_size_t]
+libc.free.argtypes = [ctypes.c_void_p]
+sizes = [2 << 20] * 8
 
-def one_pass():  # a decoder-like pass: several ~2 MB states alive at once, then all freed
-    states = [torch.randn(rows, 128) @ w for rows in (800, 960, 1184, 1600, 1184, 960)]
-    return sum(float(s[0, 0]) for s in states)
+def one_pass():
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    blocks = [libc.malloc(s) for s in sizes]
+    for p, s in zip(blocks, sizes):
+        ctypes.memset(p, 1, s)
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+    for p in blocks:
+        libc.free(p)
+    return faults
 
-for _ in range(5):
-    one_pass()
-before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
-for _ in range(20):
-    one_pass()
-print(took, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+print(took, *[one_pass() for _ in range(6)])
 """
 
 
-def _faults(mode: str) -> tuple[str, int]:
+def _faults(mode: str) -> tuple[str, list[int]]:
     out = subprocess.run([sys.executable, "-c", SCRIPT, mode], check=True, capture_output=True, text=True).stdout
-    took, faults = out.split()
-    return took, int(faults)
+    took, *faults = out.split()
+    return took, [int(f) for f in faults]
 
 
 @pytest.mark.skipif(platform.libc_ver()[0] != "glibc", reason="the thresholds are glibc's; elsewhere a no-op")
 def test_retained_memory_takes_no_page_faults_on_repeated_allocations() -> None:
-    """A pass's tensors are freed together and the next pass allocates them again: with glibc's adaptive
-    thresholds the freed top of the heap goes back to the system and returns as fresh pages; with the thresholds
-    fixed, the pages are reused."""
-    # glibc's adaptive thresholds took 208-8640 faults over these 20 passes here (from run to run); fixed, none in
-    # most runs, but the host's own memory reclaim can page out what the process keeps (828 faults in one run of
-    # five, session 20), so the fewest of three runs is what the setting is judged by.
-    runs = [_faults("retain") for _ in range(3)]
-    assert all(took == "True" for took, _ in runs)
-    retained = min(faults for _, faults in runs)
-    assert retained < 50, runs
+    """A pass's blocks are freed together and the next pass allocates them again: with glibc's adaptive
+    thresholds the freed top of the heap goes back to the system and returns as fresh pages on every pass (~4,000
+    faults for 16 MB); with the thresholds fixed, only the first pass takes them and the pages are reused."""
+    took, retained = _faults("retain")
+    assert took == "True"
+    assert retained[0] > 2000 and max(retained[1:]) < 50, retained
+    took, default = _faults("default")
+    assert took == "None"
+    assert min(default[1:]) > 2000, default  # what the setting prevents, so the test can tell the two apart

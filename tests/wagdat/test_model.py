@@ -601,6 +601,8 @@ def test_quantile_noise_puts_the_design_on_each_agents_principal_latent_axis(mon
         assert torch.equal(designed[m, :, 5].argsort(), plain[m, :, 5].argsort())  # paired as drawn
         assert torch.equal(designed[m][:, axes], plain[m][:, axes])
     torch.testing.assert_close(_seeded(quantile, batch, k=8), b, atol=0, rtol=0)  # reproducible with the seed
+    with pytest.raises(UserError, match="single-Gaussian prior"):
+        SocialWaGDAT.from_config({"latent": {"prior": "modes", "sample_noise": "quantile"}}, EXTRA)
 
 
 def _cli(*argv: str) -> int:
@@ -643,6 +645,7 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
     # Bad input: a clear one-line error, exit 2, nothing written.
     payload = torch.load(tmp_path / "iid.pt", weights_only=True)
     torch.save({**payload, "predictor": "mm-mlp"}, tmp_path / "other.pt")
+    save_model(tmp_path / "modes.pt", "wagdat", SocialWaGDAT.from_config({"latent": {"prior": "modes"}}, EXTRA))
     capsys.readouterr()
     for argv, message in (
         ((str(tmp_path / "iid.pt"), "--select", "nms"), "--select: must be one of iid, kmeans, kmedoids, got 'nms'"),
@@ -651,6 +654,7 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
         ((str(tmp_path / "iid.pt"), "--noise", "halton"), "--noise: must be one of random, sobol, quantile, got"),
         ((str(tmp_path / "iid.pt"),), "nothing to set"),
         ((str(tmp_path / "other.pt"), "--select", "iid"), "'mm-mlp' checkpoint"),
+        ((str(tmp_path / "modes.pt"), "--noise", "quantile"), "has a 'modes' prior; the design needs one Gaussian"),
         ((str(tmp_path / "missing.pt"), "--select", "iid"), "checkpoint not found"),
     ):
         assert _cli("checkpoint", "sampling", *argv, "--out", str(tmp_path / "bad.pt")) == 2
