@@ -13,10 +13,11 @@ bicycle rollout on numpy arrays, ``BicycleDecoder.numpy_inference``) against a r
 process (the machine may be shared: compare the two columns of one run only), and prints the mean time per scene
 of each, their ratio and the largest position difference between the two. The reference is the training path
 (both off; ``--reference training``, the default) or the training path's GRU alone (``--reference gru``).
-``--against-iid`` times, the same way, the checkpoint's own ``latent.sample_select`` (K-medoids selection from
-more candidates, for the shipped model) against plain i.i.d. draws, both on the numpy rollout; ``--against
-SELECT:FACTOR`` against that selection and candidate factor instead (``kmeans:1.6``: the model shipped before
-session 20).
+``--against-iid`` times, the same way, the checkpoint's own ``latent.sample_select`` (for a checkpoint with K-means
+or K-medoids selection from more candidates) against plain i.i.d. draws, both on the numpy rollout; ``--against
+SELECT:FACTOR`` against that selection and candidate factor instead (``kmeans:1.6``: the sampling shipped in
+sessions 12-19; the shipped model's own is i.i.d. draws with quantile noise, so ``--against kmedoids:1.6`` times
+it against selection from 1.6 K draws of the same noise).
 """
 
 from __future__ import annotations

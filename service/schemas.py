@@ -168,7 +168,7 @@ PREDICT_RESPONSE_EXAMPLE: JsonDict = {
     "dt": 0.5,
     "horizon_steps": 2,
     "num_samples": 1,
-    "sample_select": "kmedoids",
+    "sample_select": "iid",
     "scenes": [
         {
             "scene_id": "roundabout-t120",
@@ -251,9 +251,9 @@ MODELS_EXAMPLE: JsonDict = {
             "horizon_steps": 10,
             "uses_context": True,
             "context_maps": ["roundabout"],
-            "sample_select": "kmedoids",
+            "sample_select": "iid",
             "sample_order": "progress",
-            "sample_noise": "sobol",
+            "sample_noise": "quantile",
             "default": True,
             "limits": {
                 "max_scenes": 256,

@@ -153,8 +153,8 @@ class CosimConfig:
             24.4x with 4 (``benchmarks/cosim_speed.py``, two rounds side by side).
         sample_select: ``"iid"``, ``"kmeans"`` or ``"kmedoids"``: asked of every queried model that offers the
             choice (its ``/v1/models`` ``sample_select`` is not null; the others are queried as usual); ``None``: each
-            model's own. I.i.d. samples cost about half the forward pass of the K-medoids selection (the shipped
-            model's).
+            model's own. I.i.d. samples (the shipped model's own, with its quantile noise) cost about 0.6x the
+            forward pass of the K-means or K-medoids selection from 1.6 K draws.
         progress: show a tqdm progress bar.
     """
 
