@@ -179,8 +179,6 @@ def set_sampling(
     for key, value in zip(SAMPLING_KEYS, values, strict=True):
         if value is not None:
             latent[key] = value
-    if latent.get("sample_noise") == "quantile" and latent.get("prior") == "modes":
-        raise UserError(f"--noise quantile: {source} has a {latent['prior']!r} prior; the design needs one Gaussian")
     config = {**payload["config"], "latent": latent}
     build_model(source, "wagdat", config, payload.get("extra", {}), payload["state_dict"])  # as it will load
     setting = {k: latent[k] for k in SAMPLING_KEYS if k in latent}

@@ -434,12 +434,13 @@ class SocialWaGDAT(nn.Module):
             return self._to_world(out, agent, local, origin, yaw)
 
     def _principal_latent_axis(self, logvar: Tensor) -> Tensor:
-        """Each agent's latent axis that moves its decoded samples most, ``[M]`` from the draws' ``logvar [M, S, Z]``:
+        """Each agent's latent axis that moves its decoded samples most, ``[M]`` from the draws' ``logvar [M, S, Z]``
+        (one Gaussian's, the same for every draw: ``latent.sample_noise = "quantile"`` excludes the mixture prior):
         the largest of the decoder's input weights on that axis (the column norm) times the prior's standard
-        deviation along it (``latent.sample_noise = "quantile"`` puts its design there)."""
+        deviation along it (the quantile noise puts its design there)."""
         zdim = logvar.shape[-1]
         weights = self.decoder.core.gru.weight_ih_l0[:, -zdim:].norm(dim=0)  # [Z]: z enters the GRU's first step
-        return (weights * (0.5 * logvar).exp().mean(dim=1)).argmax(dim=-1)
+        return (weights * (0.5 * logvar[:, 0]).exp()).argmax(dim=-1)
 
     @property
     def sample_select(self) -> SampleSelect:

@@ -654,7 +654,7 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
         ((str(tmp_path / "iid.pt"), "--noise", "halton"), "--noise: must be one of random, sobol, quantile, got"),
         ((str(tmp_path / "iid.pt"),), "nothing to set"),
         ((str(tmp_path / "other.pt"), "--select", "iid"), "'mm-mlp' checkpoint"),
-        ((str(tmp_path / "modes.pt"), "--noise", "quantile"), "has a 'modes' prior; the design needs one Gaussian"),
+        ((str(tmp_path / "modes.pt"), "--noise", "quantile"), "'quantile' needs a single-Gaussian prior"),
         ((str(tmp_path / "missing.pt"), "--select", "iid"), "checkpoint not found"),
     ):
         assert _cli("checkpoint", "sampling", *argv, "--out", str(tmp_path / "bad.pt")) == 2
