@@ -31,6 +31,7 @@ def add_scene_arguments(p: argparse.ArgumentParser, *, threads: int) -> None:
     p.add_argument("-k", "--num-samples", type=int, default=20)
     p.add_argument("--batch-size", type=int, default=8)
     p.add_argument("--threads", type=int, default=threads)
+    p.add_argument("--no-context", action="store_true", help="no context patches (as `wagdat evaluate --no-context`)")
 
 
 @dataclass
@@ -71,5 +72,6 @@ def open_scenes(args: argparse.Namespace) -> Scenes:
     model = load_predictor(args.checkpoint)
     payload, _ = read_checkpoint(args.checkpoint)
     data = open_dataset(args.dataset)
-    collate = make_collator(data.maps, checkpoint_data_settings(payload), use_context=model.info.uses_context)
+    use_context = model.info.uses_context and not args.no_context
+    collate = make_collator(data.maps, checkpoint_data_settings(payload), use_context=use_context)
     return Scenes(model=model, data=data, split=data.split(args.split), collate=collate)

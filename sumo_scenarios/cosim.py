@@ -62,6 +62,10 @@ CONTRACT_MAX_SAMPLES = 100
 SERVER_TIMING_HEADER = "server-timing"  # the service sends "app;dur=MS"
 # A 503's Retry-After is honoured up to this many seconds: the simulation should not stall much longer.
 MAX_RETRY_AFTER_S = 5.0
+# Due predictions are scored together every this many simulated seconds: a scoring call costs ~3 ms of Python
+# whatever its size (one group or ten), and one call per period took a fifth of the roundabout's wall time
+# (``benchmarks/cosim_speed.py``). The ring keeps that much more history, so the result is the same.
+SCORE_EVERY_S = 2.0
 
 
 # --- configuration ---------------------------------------------------------------------------------------------
@@ -983,7 +987,9 @@ class CoSimulation:
                 )
         self.drain = max(self.request_horizon[m] * self.stride[m] for m in specs)
         history_span = max((s.history_steps - 1) * self.stride[m] + 1 for m, s in specs.items())
-        capacity = history_span + self.drain + 2
+        # Scoring every `score_every` steps (a multiple of the read grid) lets a due prediction wait that long.
+        self.score_every = self.read_every * max(1, round(SCORE_EVERY_S / dt_step / self.read_every))
+        capacity = history_span + self.drain + self.score_every + 2
         self.ring = StateRing(capacity)
         self.vehicles = VehicleSlots(self.ring, quarantine=capacity)
         self.scores = {m: ModelScores() for m in specs}
@@ -1073,18 +1079,22 @@ class CoSimulation:
                     predicting = self.warmup <= step < self.warmup + self.duration
                     if predicting and (step - self.warmup) % self.period == 0:
                         self._predict(step)
-                    self._score_due(step)
+                    if (step - first) % self.score_every == 0:
+                        self._score_due(step)
                     self._time("client_s", time.perf_counter() - t1)  # everything but SUMO
                     now = int(step * self.config.step_length_s)
                     if now > shown:
                         bar.update(now - shown)
                         shown = now
                 self._collect(None)
+                self._score_due(step)
         except KeyboardInterrupt:
             interrupted = True
             log.warning(
                 "interrupted at %.1f s simulated: writing what was scored so far", step * self.config.step_length_s
             )
+            with contextlib.suppress(KeyboardInterrupt):
+                self._score_due(step)  # what was due by now, not yet scored: the ring still holds its future
         finally:
             # After a Ctrl-C the requests not sent yet are dropped; those on the wire finish (bounded by timeouts).
             if self._pool is not None:

@@ -40,8 +40,9 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         noise: str | None = typer.Option(
             None,
             "--noise",
-            help="random (independent prior draws) or sobol (a scrambled Sobol' set per agent: the draws cover "
-            "the prior evenly); default: keep.",
+            help="random (independent prior draws), sobol (a scrambled Sobol' set per agent: the draws cover "
+            "the prior evenly) or quantile (Sobol' with a fixed design along each agent's principal latent axis); "
+            "default: keep.",
         ),
     ) -> None:
         """Set latent.sample_select / sample_candidates / sample_order / sample_noise of a trained model; the
