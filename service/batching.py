@@ -1,10 +1,11 @@
 """Dynamic batching: concurrent compatible requests share one forward pass on the inference thread.
 
-One asyncio task owns a FIFO of jobs. It takes the oldest job and, when batching is on, merges every waiting job
-for the same (model, K, horizon) into it, up to ``max_batch_scenes`` scenes; while other prediction requests are
-still arriving (received by the server but not yet queued) it waits up to the batching window for them, so a lone
-request is never delayed. The merged scenes run as one ``SceneBatch`` on the single inference thread (the event
-loop never blocks), and the samples are split back per request.
+One asyncio task owns a FIFO of jobs. When a runner is free (the inference thread, or one of the inference
+processes, ``service.pool``) it takes the oldest job and, when batching is on, merges every waiting job for the same
+(model, K, horizon) into it, up to ``max_batch_scenes`` scenes; while other prediction requests are still arriving
+(received by the server but not yet queued) it waits up to the batching window for them, so a lone request is never
+delayed. The merged scenes run as one ``SceneBatch`` off the event loop (which never blocks), and the samples are
+split back per request. Jobs that arrive while every runner is busy wait, and merge, for the next free one.
 
 Seeded requests merge too: the predictor gets one generator per scene (``wagdat.predictor.Randomness``), each
 seeded request's scenes drawing from one generator seeded with its seed, so "the same request with the same seed
@@ -25,7 +26,7 @@ import collections
 import contextlib
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from typing import Any
@@ -48,6 +49,22 @@ class BatcherClosed(Exception):
 
 
 SceneResults = list[dict[str, Any]]
+# (model, scenes, K, horizon steps, seeds per request, sample_select) -> results: one merged forward pass.
+PredictFn = Callable[
+    [ServedModel, list[SceneInput], int, int, Sequence[tuple[int | None, int]], str | None], SceneResults
+]
+
+
+def predict_in_thread(
+    model: ServedModel,
+    scenes: list[SceneInput],
+    num_samples: int,
+    horizon_steps: int,
+    seeds: Sequence[tuple[int | None, int]],
+    sample_select: str | None,
+) -> SceneResults:
+    """The default ``PredictFn``: the model's own ``predict_scenes``, in the calling (inference) thread."""
+    return model.predict_scenes(scenes, num_samples, horizon_steps, seeds, sample_select)
 
 
 @dataclass
@@ -69,7 +86,7 @@ class DynamicBatcher:
     """The queue in front of the inference thread.
 
     Args:
-        executor: runs the forward passes (one worker thread).
+        executor: runs the forward passes (as many threads as ``concurrency``).
         metrics: where queue depth, batch sizes and inference time go.
         enabled: merge compatible jobs (``False``: every request is its own forward pass).
         window_s: how long to wait for more jobs while requests are still arriving, seconds.
@@ -77,6 +94,9 @@ class DynamicBatcher:
         max_queue: waiting jobs before ``QueueFull``.
         arrivals: the number of prediction requests received and not yet answered (to know whether more are
             coming); ``None``: always wait the full window.
+        concurrency: forward passes at once (the inference processes; 1 for the inference thread).
+        predict: runs one merged pass in an executor thread (``predict_in_thread``, or ``InferencePool.predict``
+            through a wrapper).
     """
 
     def __init__(
@@ -89,9 +109,11 @@ class DynamicBatcher:
         max_batch_scenes: int = 512,
         max_queue: int = 64,
         arrivals: Callable[[], int] | None = None,
+        concurrency: int = 1,
+        predict: PredictFn = predict_in_thread,
     ) -> None:
-        if window_s < 0 or max_batch_scenes < 1 or max_queue < 1:
-            raise ValueError("window_s >= 0, max_batch_scenes >= 1 and max_queue >= 1 are required")
+        if window_s < 0 or max_batch_scenes < 1 or max_queue < 1 or concurrency < 1:
+            raise ValueError("window_s >= 0 and max_batch_scenes, max_queue, concurrency >= 1 are required")
         self._executor = executor
         self._metrics = metrics
         self._enabled = enabled
@@ -100,7 +122,9 @@ class DynamicBatcher:
         self._max_queue = max_queue
         self._arrivals = arrivals
         self._pending: collections.deque[_Job] = collections.deque()
-        self._running = 0
+        self._predict = predict
+        self._slots = asyncio.Semaphore(concurrency)
+        self._running: set[asyncio.Task[None]] = set()
         self._wakeup = asyncio.Event()
         self._idle = asyncio.Event()
         self._idle.set()
@@ -178,39 +202,52 @@ class DynamicBatcher:
             scenes = self._take_compatible(group, scenes)
         return group
 
+    def _mark_idle(self) -> None:
+        if not self._pending and not self._running:
+            self._idle.set()
+
     async def _loop(self) -> None:
         loop = asyncio.get_running_loop()
         while True:
             while not self._pending:
-                self._idle.set()
+                self._mark_idle()
                 self._wakeup.clear()
                 await self._wakeup.wait()
+            await self._slots.acquire()  # a free runner; jobs that queue meanwhile merge into its pass
             group = await self._collect()
             self._metrics.queue_depth.set(len(self._pending))
-            self._running = len(group)
-            try:
-                outcomes = await loop.run_in_executor(self._executor, self._run_group, group)
-            except Exception as exc:  # the executor itself failed (shut down): fail the jobs, keep the loop
-                outcomes = [exc] * len(group)
-            finally:
-                self._running = 0
-            for job, outcome in zip(group, outcomes, strict=True):
-                if job.future.done():
-                    continue
-                if isinstance(outcome, BaseException):
-                    job.future.set_exception(outcome)
-                else:
-                    job.future.set_result(outcome)
+            task = loop.create_task(self._run(group), name="wagdat-pass")
+            self._running.add(task)
+            task.add_done_callback(self._pass_done)
+
+    def _pass_done(self, task: asyncio.Task[None]) -> None:
+        self._running.discard(task)
+        self._slots.release()
+        self._mark_idle()
+
+    async def _run(self, group: list[_Job]) -> None:
+        loop = asyncio.get_running_loop()
+        try:
+            outcomes = await loop.run_in_executor(self._executor, self._run_group, group)
+        except Exception as exc:  # the executor itself failed (shut down): fail the jobs, keep the loop
+            outcomes = [exc] * len(group)
+        for job, outcome in zip(group, outcomes, strict=True):
+            if job.future.done():
+                continue
+            if isinstance(outcome, BaseException):
+                job.future.set_exception(outcome)
+            else:
+                job.future.set_result(outcome)
 
     def _run_group(self, group: list[_Job]) -> list[SceneResults | BaseException]:
-        """On the inference thread: one forward pass for the group; request by request if it fails."""
+        """On an executor thread: one forward pass for the group; request by request if it fails."""
         first = group[0]
         scenes = [scene for job in group for scene in job.scenes]
         start = time.perf_counter()
         try:
             seeds = [(job.seed, len(job.scenes)) for job in group]
-            merged = first.model.predict_scenes(
-                scenes, first.num_samples, first.horizon_steps, seeds, first.sample_select
+            merged = self._predict(
+                first.model, scenes, first.num_samples, first.horizon_steps, seeds, first.sample_select
             )
         except Exception as exc:
             if len(group) == 1:

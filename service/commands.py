@@ -32,7 +32,9 @@ def serve(
     host: str | None = typer.Option(None, help="interface to listen on (WAGDAT_HOST, default 127.0.0.1)"),
     port: int | None = typer.Option(None, help="TCP port (WAGDAT_PORT, default 8000; 0: any free port)"),
     model_dir: Path | None = typer.Option(None, help="folder of *.pt checkpoints (WAGDAT_MODEL_DIR)"),
-    workers: int | None = typer.Option(None, help="worker processes (WAGDAT_WORKERS, default 1)"),
+    workers: int | None = typer.Option(
+        None, help="inference processes, each running forward passes for every connection (WAGDAT_WORKERS, default 1)"
+    ),
     log_level: str = typer.Option("info", help="uvicorn log level"),
 ) -> None:
     """Serve the predictors over HTTP until SIGTERM or Ctrl-C (readiness on /readyz)."""
@@ -62,13 +64,7 @@ def serve(
         "timeout_keep_alive": settings.keep_alive_s,
         "lifespan": "on",
     }
-    if settings.workers > 1:
-        # Fail fast in the parent: a worker whose start-up fails would be restarted by the supervisor forever.
-        from service.registry import load_registry
-
-        load_registry(settings.resolved_model_dir, settings.model_dir is not None, settings.default_model)
-        uvicorn.run("service.main:create_app", factory=True, workers=settings.workers, **common)  # type: ignore[arg-type]
-        return
+    # One HTTP process; with --workers > 1 it runs the forward passes in that many inference processes.
     app = create_app(settings)
     server = uvicorn.Server(uvicorn.Config(app, **common))  # type: ignore[arg-type]
     signal.signal(signal.SIGTERM, _exit_zero)

@@ -1,8 +1,10 @@
 """The app factory and its lifespan.
 
 ``create_app()`` reads ``Settings`` from the environment; the lifespan loads the models (never at import), warms
-each up on the inference thread, starts the batcher and only then turns ``/readyz`` to 200. On shutdown readiness
-turns 503 first, queued predictions finish, then the inference thread stops.
+each up on the inference thread, starts the batcher and only then turns ``/readyz`` to 200. With ``workers`` > 1
+the forward passes run in that many inference processes instead (``service.pool``), each loading and warming up
+the models itself before the service is ready. On shutdown readiness turns 503 first, queued predictions finish,
+then the inference thread (or processes) stop.
 """
 
 from __future__ import annotations
@@ -14,20 +16,19 @@ from concurrent.futures import ThreadPoolExecutor
 from contextlib import asynccontextmanager
 from typing import Any
 
-import torch
 from fastapi import FastAPI
 
-from service.batching import DynamicBatcher
+from service.batching import DynamicBatcher, PredictFn, SceneResults, predict_in_thread
 from service.errors import install_handlers
 from service.middleware import ServiceMiddleware
-from service.registry import ModelRegistry, load_registry
+from service.pool import InferencePool, ProcessSettings, init_inference_thread
+from service.registry import ModelRegistry, ServedModel, load_registry
 from service.routes import health, metrics, models, predict
 from service.schemas import ErrorResponse
 from service.settings import Settings
 from service.state import ServiceState
 from wagdat import __version__
 from wagdat.errors import UserError
-from wagdat.memory import retain_freed_memory
 
 logger = logging.getLogger(__name__)
 
@@ -44,11 +45,11 @@ class ServiceStartupError(RuntimeError):
     """Start-up failed (a missing or corrupt checkpoint...); the message is one line for the operator."""
 
 
-def _init_inference_thread(threads: int, retain_memory: bool) -> None:
-    if threads > 0:
-        torch.set_num_threads(threads)
-    if retain_memory and not retain_freed_memory():
-        logger.info("retain_freed_memory: not glibc's malloc here; freed memory goes back to the system")
+def _in_pool(pool: InferencePool) -> PredictFn:
+    def predict(model: ServedModel, *args: Any) -> SceneResults:
+        return pool.predict(model.name, *args)
+
+    return predict
 
 
 @asynccontextmanager
@@ -56,21 +57,30 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     state: ServiceState = app.state.service
     s = state.settings
     loop = asyncio.get_running_loop()
+    # Inference processes need a model directory to load from; a registry handed to create_app stays in-process.
+    pool = InferencePool(_process_settings(s), s.workers) if s.workers > 1 and state.registry is None else None
     executor = ThreadPoolExecutor(
-        max_workers=1,
+        max_workers=1 if pool is None else pool.size,
         thread_name_prefix="wagdat-inference",
-        initializer=_init_inference_thread,
-        initargs=(s.torch_threads, s.retain_freed_memory),
+        initializer=init_inference_thread if pool is None else None,
+        initargs=(s.torch_threads, s.retain_freed_memory) if pool is None else (),
     )
     state.executor = executor
+    predict: PredictFn = predict_in_thread
     try:
         if state.registry is None:
             registry = await loop.run_in_executor(
                 executor, load_registry, s.resolved_model_dir, s.model_dir is not None, s.default_model
             )
             state.registry = registry
-        await loop.run_in_executor(executor, state.registry.warm_up)
+        if pool is None:
+            await loop.run_in_executor(executor, state.registry.warm_up)
+        else:  # the HTTP process keeps its registry for the routes; the processes warm up their own
+            await loop.run_in_executor(executor, pool.start)
+            predict = _in_pool(pool)
     except (UserError, Exception) as exc:
+        if pool is not None:
+            pool.close(0.0)
         executor.shutdown(wait=False, cancel_futures=True)
         message = str(exc) if isinstance(exc, UserError) else f"warm-up failed: {type(exc).__name__}: {exc}"
         state.startup_error = message
@@ -84,6 +94,8 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         max_batch_scenes=s.max_batch_scenes,
         max_queue=s.max_queue,
         arrivals=lambda: state.predict_in_flight,
+        concurrency=1 if pool is None else pool.size,
+        predict=predict,
     )
     batcher.start()
     state.batcher = batcher
@@ -96,8 +108,20 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         state.ready = False
         await batcher.close()
         state.batcher = None
+        if pool is not None:
+            await loop.run_in_executor(None, pool.close)
         executor.shutdown(wait=True)
         logger.info("stopped")
+
+
+def _process_settings(s: Settings) -> ProcessSettings:
+    return ProcessSettings(
+        model_dir=s.resolved_model_dir,
+        must_exist=s.model_dir is not None,
+        default_model=s.default_model,
+        torch_threads=s.torch_threads,
+        retain_freed_memory=s.retain_freed_memory,
+    )
 
 
 def create_app(settings: Settings | None = None, registry: ModelRegistry | None = None) -> FastAPI:

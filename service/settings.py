@@ -29,7 +29,8 @@ class Settings(BaseSettings):
         default_model: the model a request without ``model`` gets (the vehicle model, ``wagdat``); when no such
             checkpoint is loaded, the first vehicle checkpoint, else the builtin ``cvm``.
         host, port: where ``wagdat serve`` listens.
-        workers: uvicorn worker processes (each loads every model and keeps its own metrics).
+        workers: inference processes (``service.pool``): above 1, the HTTP process hands each forward pass to
+            whichever of them is free, whatever connection its request came on (each loads every model).
         max_scenes: scenes per request (at most 256).
         max_agents: agents per scene (at most 256).
         max_samples: K per request (at most 100).

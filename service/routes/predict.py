@@ -10,6 +10,7 @@ from service.batching import BatcherClosed, QueueFull
 from service.convert import encode_base64
 from service.deps import StateDep
 from service.errors import ApiError
+from service.pool import InferenceProcessDied
 from service.registry import NonFinitePrediction
 from service.schemas import ErrorResponse, PredictRequest, PredictResponse
 
@@ -94,6 +95,8 @@ async def predict(body: PredictRequest, state: StateDep) -> Response:
         raise ApiError(503, [], f"the service is at capacity ({exc}): retry later", "queue_full", retry) from None
     except BatcherClosed:
         raise ApiError(503, [], "the service is shutting down", "not_ready", retry) from None
+    except InferenceProcessDied as exc:
+        raise ApiError(503, [], f"{exc}: retry later", "inference_process_died", retry) from None
     except NonFinitePrediction:
         raise ApiError(
             422,

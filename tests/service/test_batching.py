@@ -140,3 +140,48 @@ async def test_in_flight_limit_answers_503_before_reading_the_body(tmp_path: Any
         assert (await c.get("/healthz")).status_code == 200  # other routes are not limited
     assert refused.status_code == 503 and refused.headers["retry-after"] == "1"
     assert refused.json()["detail"][0]["type"] == "queue_full"
+
+
+async def test_with_two_runners_two_passes_run_at_once_and_the_jobs_that_wait_merge() -> None:
+    """``concurrency = 2`` (two inference processes): a second pass starts while the first runs; jobs that queue
+    while both run merge into the next free runner's pass."""
+    from concurrent.futures import ThreadPoolExecutor
+    from types import SimpleNamespace
+
+    from service.batching import DynamicBatcher
+    from service.registry import ServedModel
+    from service.telemetry import ServiceMetrics
+
+    started: list[int] = []
+    release = threading.Event()
+
+    def predict(model: Any, scenes: list[Any], *args: Any) -> list[dict[str, Any]]:
+        started.append(len(scenes))
+        assert release.wait(10.0)
+        return [{"scene": s.scene_id} for s in scenes]
+
+    async def until(condition: Any) -> None:
+        for _ in range(500):
+            if condition():
+                return
+            await asyncio.sleep(0.01)
+        raise AssertionError("never happened")
+
+    executor = ThreadPoolExecutor(2)
+    batcher = DynamicBatcher(executor, ServiceMetrics(), window_s=0.0, concurrency=2, predict=predict)
+    batcher.start()
+    model = ServedModel(name="fake", predictor=FakeCVM())
+    jobs = []
+    for i in range(4):
+        scene = SimpleNamespace(scene_id=str(i), agents=[None])
+        jobs.append(asyncio.create_task(batcher.submit(model, [scene], 2, 6, None)))  # type: ignore[list-item]
+        if i < 2:
+            await until(lambda i=i: len(started) == i + 1)  # each of the first two starts its own pass at once
+    await until(lambda: batcher.depth == 2)  # both runners busy: the other two wait
+    assert started == [1, 1]
+    release.set()
+    results = await asyncio.gather(*jobs)
+    await batcher.close()
+    executor.shutdown()
+    assert started == [1, 1, 2]  # the two that waited shared one pass
+    assert [r[0]["scene"] for r in results] == ["0", "1", "2", "3"]

@@ -10,7 +10,9 @@ import base64
 import binascii
 import json
 import math
+import os
 import shutil
+import signal
 import subprocess
 import sys
 import threading
@@ -188,7 +190,8 @@ def test_serve_gives_the_service_one_torch_thread_unless_set(
 
 @pytest.mark.integration
 def test_serve_with_two_workers_answers_and_leaves_no_process(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Two worker processes answer after readiness; stopping the service ends its whole process group."""
+    """Two inference processes answer after readiness, in turn; one that is killed fails the request it had
+    (503), is replaced, and the service answers on; stopping the service ends its whole process group."""
     started: list[subprocess.Popen] = []
     real_popen = subprocess.Popen
 
@@ -202,13 +205,44 @@ def test_serve_with_two_workers_answers_and_leaves_no_process(tmp_path: Path, mo
     (tmp_path / "models").mkdir()
     history = [[0.0, 0.0], [5.0, 0.0], [10.0, 0.0]]
     scene = {"scene_id": "s", "agents": [{"agent_id": "a", "kind": "vehicle", "history": history}]}
-    with serve(tmp_path / "models", tmp_path / "s.log", workers=2) as url:
-        for _ in range(6):  # a fresh connection each: the workers share the listening socket
-            r = httpx.post(f"{url}/predict", json={"model": "cvm", "num_samples": 2, "scenes": [scene]}, timeout=30)
+    request = {"model": "cvm", "num_samples": 2, "scenes": [scene]}
+    with serve(tmp_path / "models", tmp_path / "s.log", workers=2) as url, httpx.Client(timeout=30) as client:
+        for _ in range(6):  # one keep-alive connection: the passes still go to both processes, in turn
+            r = client.post(f"{url}/predict", json=request)
             assert r.status_code == 200, r.text
         (proc,) = started
+        before = _inference_processes(proc.pid)
+        assert len(before) == 2
+        os.kill(before[0], signal.SIGKILL)
+        statuses: list[int] = []
+        for _ in range(2):  # the next two passes: one goes to each process
+            r = client.post(f"{url}/predict", json=request)
+            statuses.append(r.status_code)
+            if r.status_code == 503:
+                assert r.json()["detail"][0]["type"] == "inference_process_died", r.text
+        assert sorted(statuses) == [200, 503]
+        deadline = time.monotonic() + 60.0
+        while len(after := _inference_processes(proc.pid)) < 2 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert len(after) == 2 and before[0] not in after
+        for _ in range(4):  # the replacement loads, then both serve again
+            r = client.post(f"{url}/predict", json=request)
+            assert r.status_code == 200, r.text
     assert proc.returncode is not None
-    assert _living_in_group(proc.pid) == []  # no worker outlived the supervisor
+    assert _living_in_group(proc.pid) == []  # no inference process outlived the service
+
+
+def _inference_processes(pgid: int) -> list[int]:
+    """The service's inference processes (spawned ``multiprocessing`` children, not the resource tracker)."""
+    found = []
+    for pid in _living_in_group(pgid):
+        try:
+            cmdline = Path(f"/proc/{pid}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if b"spawn_main" in cmdline:
+            found.append(pid)
+    return found
 
 
 def _living_in_group(pgid: int) -> list[int]:
