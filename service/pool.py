@@ -177,7 +177,10 @@ class InferencePool:
         sample_select: str | None,
     ) -> list[dict[str, Any]]:
         """``ServedModel.predict_scenes`` of model ``name`` in a free inference process (waits for one)."""
-        proc = self._free.get()
+        try:
+            proc = self._free.get(timeout=_START_TIMEOUT_S)  # at once, unless every process is being replaced
+        except queue.Empty:
+            raise InferenceProcessDied("no inference process is running") from None
         try:
             proc.conn.send((name, scenes, num_samples, horizon_steps, seeds, sample_select))
             status, payload = proc.conn.recv()

@@ -19,8 +19,9 @@ class ServiceState:
         settings: the service's settings.
         metrics: its Prometheus metrics.
         registry: the served models (``None`` until start-up loaded them, unless given to ``create_app``).
-        batcher: the queue in front of the inference thread (``None`` outside the lifespan).
-        executor: the one inference thread.
+        batcher: the queue in front of the inference thread or processes (``None`` outside the lifespan).
+        executor: the inference thread (or, with ``workers`` > 1, the threads that hand passes to the inference
+            processes).
         ready: every model loaded and warmed up, not shutting down.
         shutting_down: a stop was requested (SIGTERM or lifespan shutdown).
         startup_error: the one-line reason start-up failed.
