@@ -83,7 +83,7 @@ class _Job:
 
 
 class DynamicBatcher:
-    """The queue in front of the inference thread.
+    """The queue in front of the inference thread (or the inference processes).
 
     Args:
         executor: runs the forward passes (as many threads as ``concurrency``).

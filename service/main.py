@@ -58,13 +58,19 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     s = state.settings
     loop = asyncio.get_running_loop()
     # Inference processes need a model directory to load from; a registry handed to create_app stays in-process.
-    pool = InferencePool(_process_settings(s), s.workers) if s.workers > 1 and state.registry is None else None
-    executor = ThreadPoolExecutor(
-        max_workers=1 if pool is None else pool.size,
-        thread_name_prefix="wagdat-inference",
-        initializer=init_inference_thread if pool is None else None,
-        initargs=(s.torch_threads, s.retain_freed_memory) if pool is None else (),
-    )
+    pool = None
+    if s.workers > 1 and state.registry is None:
+        passes = state.metrics.process_passes
+        pool = InferencePool(_process_settings(s), s.workers, lambda i: passes.labels(process=str(i)).inc())
+    if pool is None:  # the one inference thread
+        executor = ThreadPoolExecutor(
+            max_workers=1,
+            thread_name_prefix="wagdat-inference",
+            initializer=init_inference_thread,
+            initargs=(s.torch_threads, s.retain_freed_memory),
+        )
+    else:  # the threads that hand passes to the processes
+        executor = ThreadPoolExecutor(max_workers=pool.size, thread_name_prefix="wagdat-inference")
     state.executor = executor
     predict: PredictFn = predict_in_thread
     try:

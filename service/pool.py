@@ -23,7 +23,7 @@ import queue
 import signal
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -140,13 +140,15 @@ class InferencePool:
     Args:
         settings: what each process loads.
         size: the number of processes.
+        on_pass: called with a process's index after each pass it answered (the service counts them).
     """
 
-    def __init__(self, settings: ProcessSettings, size: int) -> None:
+    def __init__(self, settings: ProcessSettings, size: int, on_pass: Callable[[int], None] | None = None) -> None:
         if size < 1:
             raise ValueError(f"size must be >= 1, got {size}")
         self.settings = settings
         self.size = size
+        self._on_pass = on_pass
         self._free: queue.Queue[_Process] = queue.Queue()  # FIFO: the longest idle process takes the next pass
         self._all: list[_Process] = []
         self._lock = threading.Lock()
@@ -191,6 +193,8 @@ class InferencePool:
                 f"the inference process running this request exited (exit code {code}); another is starting"
             ) from exc
         self._free.put(proc)
+        if self._on_pass is not None:
+            self._on_pass(proc.index)
         if status == "raised":
             raise payload
         return payload

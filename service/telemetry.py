@@ -21,6 +21,8 @@ class ServiceMetrics:
         in_flight: ``wagdat_predict_in_flight``, prediction requests received and not yet answered.
         agents_predicted: ``wagdat_agents_predicted_total{model}``.
         rejected: ``wagdat_rejected_total{reason}`` (queue_full, body_too_large, unauthorized).
+        process_passes: ``wagdat_inference_process_passes_total{process}``, forward passes answered by each
+            inference process (``WAGDAT_WORKERS`` > 1; its index, 0..N-1): how evenly the load spreads.
     """
 
     def __init__(self) -> None:
@@ -47,3 +49,6 @@ class ServiceMetrics:
         self.in_flight = Gauge("wagdat_predict_in_flight", "prediction requests being handled", registry=r)
         self.agents_predicted = Counter("wagdat_agents_predicted", "agents predicted", ["model"], registry=r)
         self.rejected = Counter("wagdat_rejected", "requests refused before the model", ["reason"], registry=r)
+        self.process_passes = Counter(
+            "wagdat_inference_process_passes", "forward passes per inference process", ["process"], registry=r
+        )

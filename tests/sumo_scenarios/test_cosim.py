@@ -210,6 +210,9 @@ def test_serve_with_two_workers_answers_and_leaves_no_process(tmp_path: Path, mo
         for _ in range(6):  # one keep-alive connection: the passes still go to both processes, in turn
             r = client.post(f"{url}/predict", json=request)
             assert r.status_code == 200, r.text
+        metrics = client.get(f"{url}/metrics").text
+        for i in (0, 1):
+            assert f'wagdat_inference_process_passes_total{{process="{i}"}} 3.0' in metrics, metrics
         (proc,) = started
         before = _inference_processes(proc.pid)
         assert len(before) == 2
