@@ -82,6 +82,19 @@ def content_hash(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:12]
 
 
+def _load_failure(exc: Exception) -> str:
+    """One line for why ``torch.load`` failed: its weights-only unpickler's own reason rather than the paragraphs
+    around it (which advise ``weights_only=False``, which a service must not do with a file it did not write)."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    marker = "WeightsUnpickler error:"
+    for i, line in enumerate(lines):
+        if marker in line:
+            reason = line.split(marker, 1)[1].strip() or (lines[i + 1] if i + 1 < len(lines) else "")
+            return f"not a torch file of tensors and plain data; the weights-only loader says: {reason[:160]}"
+    first = (lines[0] if lines else "").split(". ")[0]  # the first sentence: the rest is advice
+    return f"{type(exc).__name__}: {first[:160]}"
+
+
 def read_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
     """Load the raw checkpoint dict and its content hash; ``UserError`` names the file and the problem."""
     path = Path(path)
@@ -91,7 +104,7 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
     try:
         payload = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises many types for truncated or foreign files
-        raise UserError(f"{path}: not a readable checkpoint ({type(exc).__name__}: {exc})") from None
+        raise UserError(f"{path}: not a readable checkpoint ({_load_failure(exc)})") from None
     if not isinstance(payload, dict) or "format_version" not in payload:
         raise UserError(f"{path}: not a wagdat checkpoint (no format_version)")
     if payload["format_version"] not in READABLE_FORMAT_VERSIONS:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import pickle
 import signal
 import socket
 import subprocess
@@ -231,7 +232,7 @@ def test_sigterm_drains_an_in_flight_request_then_exits_zero(tmp_path: Path) -> 
             proc.wait()
 
 
-@pytest.mark.parametrize("content", [b"not a checkpoint", None])
+@pytest.mark.parametrize("content", [b"not a checkpoint", b"garbage\n", pickle.dumps(Path("x")), None])
 def test_bad_model_dir_fails_start_up_with_one_line(tmp_path: Path, content: bytes | None) -> None:
     model_dir = tmp_path / "models"
     if content is not None:
@@ -247,4 +248,5 @@ def test_bad_model_dir_fails_start_up_with_one_line(tmp_path: Path, content: byt
     assert code == 2, log
     errors = [line for line in log.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and ("broken.pt" in errors[0] or "models" in errors[0]), log
+    assert log.rstrip().splitlines()[-1] == errors[0], log  # the reason is that one line, nothing after it
     assert "Traceback" not in log, log

@@ -807,3 +807,22 @@ def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
     torch.save(payload, path)
     with pytest.raises(UserError, match=r"m\.pt: checkpoint format version 99, this wagdat reads versions 1, 2, 3"):
         load_predictor(path)
+
+
+@pytest.mark.parametrize(
+    ("content", "reason"),
+    [
+        (b"garbage\n", "not a torch file of tensors and plain data; the weights-only loader says: Unsupported operand"),
+        (b"PK\x03\x04cut", "RuntimeError: PytorchStreamReader failed reading zip archive"),
+    ],
+)
+def test_an_unreadable_checkpoint_is_named_with_one_line_of_reason(tmp_path, content: bytes, reason: str) -> None:
+    from wagdat.checkpoint import read_checkpoint
+
+    path = tmp_path / "broken.pt"
+    path.write_bytes(content)
+    with pytest.raises(UserError) as info:
+        read_checkpoint(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: not a readable checkpoint ({reason}")
+    assert "\n" not in message and "weights_only` set to `False" not in message  # no advice to load it unsafely
