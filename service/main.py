@@ -58,11 +58,9 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     s = state.settings
     loop = asyncio.get_running_loop()
     # Inference processes need a model directory to load from; a registry handed to create_app stays in-process.
-    pool = None
-    if s.workers > 1 and state.registry is None:
-        passes = state.metrics.process_passes
-        pool = InferencePool(_process_settings(s), s.workers, lambda i: passes.labels(process=str(i)).inc())
-    if pool is None:  # the one inference thread
+    use_pool = s.workers > 1 and state.registry is None
+    pool: InferencePool | None = None
+    if not use_pool:  # the one inference thread
         executor = ThreadPoolExecutor(
             max_workers=1,
             thread_name_prefix="wagdat-inference",
@@ -70,7 +68,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
             initargs=(s.torch_threads, s.retain_freed_memory),
         )
     else:  # the threads that hand passes to the processes
-        executor = ThreadPoolExecutor(max_workers=pool.size, thread_name_prefix="wagdat-inference")
+        executor = ThreadPoolExecutor(max_workers=s.workers, thread_name_prefix="wagdat-inference")
     state.executor = executor
     predict: PredictFn = predict_in_thread
     try:
@@ -79,9 +77,13 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
                 executor, load_registry, s.resolved_model_dir, s.model_dir is not None, s.default_model
             )
             state.registry = registry
-        if pool is None:
+        if not use_pool:
             await loop.run_in_executor(executor, state.registry.warm_up)
-        else:  # the HTTP process keeps its registry for the routes; the processes warm up their own
+        else:  # the HTTP process keeps its registry for the routes; the processes load and warm up their own
+            passes = state.metrics.process_passes
+            pool = InferencePool(
+                _process_settings(s, state.registry), s.workers, lambda i: passes.labels(process=str(i)).inc()
+            )
             await loop.run_in_executor(executor, pool.start)
             predict = _in_pool(pool)
     except (UserError, Exception) as exc:
@@ -100,7 +102,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         max_batch_scenes=s.max_batch_scenes,
         max_queue=s.max_queue,
         arrivals=lambda: state.predict_in_flight,
-        concurrency=1 if pool is None else pool.size,
+        concurrency=s.workers if use_pool else 1,
         predict=predict,
     )
     batcher.start()
@@ -120,13 +122,14 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         logger.info("stopped")
 
 
-def _process_settings(s: Settings) -> ProcessSettings:
+def _process_settings(s: Settings, registry: ModelRegistry) -> ProcessSettings:
     return ProcessSettings(
         model_dir=s.resolved_model_dir,
         must_exist=s.model_dir is not None,
         default_model=s.default_model,
         torch_threads=s.torch_threads,
         retain_freed_memory=s.retain_freed_memory,
+        versions={name: model.info.version for name, model in registry.models.items()},
     )
 
 

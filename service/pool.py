@@ -50,6 +50,7 @@ class ProcessSettings:
     default_model: str
     torch_threads: int
     retain_freed_memory: bool
+    versions: dict[str, str] | None = None  # the HTTP process's models: name -> version; a process loading others quits
 
 
 def init_inference_thread(threads: int, retain_memory: bool) -> None:
@@ -72,6 +73,17 @@ def _serve_passes(conn: Connection, settings: ProcessSettings) -> None:
     try:
         init_inference_thread(settings.torch_threads, settings.retain_freed_memory)
         registry = load_registry(settings.model_dir, settings.must_exist, settings.default_model)
+        found = {name: model.info.version for name, model in registry.models.items()}
+        if settings.versions is not None and found != settings.versions:
+            # A process started later (a replacement) reads the folder as it is then; answering with other
+            # models than the ones the service lists and reports versions of would be wrong.
+            changed = sorted(
+                n for n in found.keys() | settings.versions.keys() if found.get(n) != settings.versions.get(n)
+            )
+            raise UserError(
+                f"the model folder {settings.model_dir} changed since the service started ({', '.join(changed)}): "
+                "restart the service to serve it"
+            )
         registry.warm_up()
     except Exception as exc:  # the reason goes to the HTTP process, which reports it in one line
         message = str(exc) if isinstance(exc, UserError) else f"warm-up failed: {type(exc).__name__}: {exc}"
