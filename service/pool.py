@@ -2,15 +2,14 @@
 
 Each inference process is spawned with the service's settings, loads every model itself, warms it up, and then
 runs one merged forward pass at a time for the batcher (``ServedModel.predict_scenes`` on the scenes it is sent
-through a pipe). The batcher hands each pass to whichever process is free, the longest idle first, so every
-process works whatever the clients do: one client on one keep-alive connection uses all of them, and a
-co-simulation's few connections no longer land two or three on one process while another idles (with uvicorn's
-own worker processes, each owning the connections it accepted, one of five roundabout runs put all three of its
-connections on one worker: 14.9x real time against 22-23x, ``benchmarks/cosim_speed.py``). The HTTP process keeps
-one set of metrics for the whole service.
+through a pipe). The batcher hands each pass to whichever process is free, the longest idle first, so the passes
+spread over the processes whatever connections the requests come on: a co-simulation's three connections no longer
+land two or three on one process while another idles (with uvicorn's own worker processes, each owning the
+connections it accepted, one of five roundabout runs put all three on one worker: 14.9x real time against 22-23x,
+``benchmarks/cosim_speed.py``). The HTTP process keeps one set of metrics for the whole service.
 
 A process that dies mid-pass (killed, out of memory) fails that pass's requests with ``InferenceProcessDied``
-(the route answers 503) and is replaced before the next pass it would have taken.
+(the route answers 503) and is replaced in the background while the others serve on.
 """
 
 from __future__ import annotations
@@ -226,9 +225,6 @@ class InferencePool:
             logger.error("inference process %d could not be restarted: %s", dead.index, exc)
             return
         self._free.put(fresh)
-
-    def pids(self) -> list[int | None]:
-        return [proc.process.pid for proc in self._all]
 
     def close(self, timeout_s: float = 10.0) -> None:
         """Stop every process (after the pass it is running)."""

@@ -228,7 +228,7 @@ def test_serve_with_two_workers_answers_and_leaves_no_process(tmp_path: Path, mo
         while len(after := _inference_processes(proc.pid)) < 2 and time.monotonic() < deadline:
             time.sleep(0.2)
         assert len(after) == 2 and before[0] not in after
-        for _ in range(4):  # the replacement loads, then both serve again
+        for _ in range(4):  # answered on, by the other process while the replacement loads
             r = client.post(f"{url}/predict", json=request)
             assert r.status_code == 200, r.text
     assert proc.returncode is not None
