@@ -23,10 +23,13 @@ import contextlib
 import json
 import logging
 import os
+import re
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+import httpx
 
 from sumo_scenarios.cosim import CosimConfig, NetworkSource, run_cosim
 from sumo_scenarios.demo import serve
@@ -100,7 +103,11 @@ def main(argv: list[str] | None = None) -> int:
             sample_select=select,
             progress=False,
         )
-        return run_cosim(config).to_json()
+        before = process_passes(url)
+        res = run_cosim(config).to_json()
+        after = process_passes(url)
+        res["process_passes"] = {k: after[k] - before.get(k, 0.0) for k in sorted(after)}
+        return res
 
     def run_all(urls: dict[int | None, str]) -> list[tuple[int | None, str | None, dict]]:
         return [
@@ -128,6 +135,17 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.write_text(json.dumps(figures if len(figures) > 1 else figures[0]))
     return 0 if all(f["rtf"] >= TARGET_RTF for f in figures) else 1
+
+
+def process_passes(url: str) -> dict[str, float]:
+    """Forward passes so far per inference process of the service (``/metrics``; empty with one worker or when
+    the metrics cannot be read)."""
+    try:
+        text = httpx.get(f"{url}/metrics", timeout=5.0).text
+    except httpx.HTTPError:
+        return {}
+    found = re.findall(r'^wagdat_inference_process_passes_total\{process="(\d+)"\} ([0-9.e+]+)$', text, re.M)
+    return {index: float(count) for index, count in found}
 
 
 def _label(figures: dict) -> str:
@@ -184,6 +202,9 @@ def report(args: argparse.Namespace, res: dict, select: str | None, bare: float,
     print(f"  requests on the wire ({where}):")
     for name, sec in wire.items():
         print(f"  {name:<36}{sec:>9.2f}")
+    if res.get("process_passes"):
+        passes = ", ".join(f"{i}: {n:.0f}" for i, n in res["process_passes"].items())
+        print(f"  forward passes per inference process: {passes}")
     return {
         "sample_select": select,
         "workers": workers,
@@ -192,6 +213,7 @@ def report(args: argparse.Namespace, res: dict, select: str | None, bare: float,
         "bare_sumo_rtf": sim_s / bare,
         "timing": t,
         "parts": parts,
+        "process_passes": res.get("process_passes", {}),
     }
 
 
