@@ -167,6 +167,16 @@ class InferencePool:
 
     def start(self) -> None:
         """Spawn every process (they load in parallel) and wait until each is ready; ``UserError`` says why not."""
+        cores = os.cpu_count() or 1
+        threads = self.settings.torch_threads or cores  # 0: torch's default, one per core
+        if self.size * threads > cores:
+            logger.warning(
+                "%d inference processes x %d torch thread(s) on %d cores: the passes will contend for them "
+                "(set WAGDAT_TORCH_THREADS, or fewer --workers; each process also holds every model in memory)",
+                self.size,
+                threads,
+                cores,
+            )
         started = time.perf_counter()
         procs = [_Process(i, self.settings) for i in range(self.size)]
         self._all = procs
