@@ -199,6 +199,9 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         split: str = typer.Option("test", "--split", help="Split to score."),
         k: int = typer.Option(20, "-k", help="Samples per agent (K of minADE_K)."),
         seed: int = typer.Option(0, "--seed", help="Seeds every predictor's samples."),
+        seeds: int = typer.Option(
+            1, "--seeds", help="Sample every model this many times (seeds SEED, SEED+1...) and report the means."
+        ),
         network: str | None = typer.Option(None, "--network", help="Score only this network's scenes."),
         no_context: bool = typer.Option(False, "--no-context", help="Evaluate as if no map were known."),
         batch_size: int = typer.Option(64, "--batch-size", help="Scenes per batch."),
@@ -217,6 +220,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
                 split=split,
                 k=k,
                 seed=seed,
+                seeds=seeds,
                 batch_size=batch_size,
                 network=network,
                 no_context=no_context,

@@ -59,6 +59,10 @@ class EvalSettings:
         split: the split to score (``test`` normally).
         k: samples per agent of the sampled figures (K of minADE_K).
         seed: seeds every predictor's generator.
+        seeds: sample every model this many times, with generators seeded from ``seed``, ``seed + 1``...; the
+            sampled figures are their means (each run scores the same agents), and ``results.json`` lists each
+            run's minADE_K per horizon (``minADE_K_by_seed``) to show the spread. 1: one run (as before: ``seeds =
+            1`` gives the same figures as ever). The K = 1 figures are computed once.
         batch_size: scenes per batch.
         network: score only this network's scenes (the held-out-network figure); ``None``: all.
         no_context: evaluate as if no map were known (no context patches; ``context_valid`` False).
@@ -71,6 +75,7 @@ class EvalSettings:
     split: str = "test"
     k: int = 20
     seed: int = 0
+    seeds: int = 1
     batch_size: int = 64
     network: str | None = None
     no_context: bool = False
@@ -83,6 +88,8 @@ class EvalSettings:
             raise ValueError(f"--max-scenes must be >= 0, got {self.max_scenes}")
         if self.k < 2:
             raise ValueError(f"-k must be >= 2 (KDE-NLL needs two samples), got {self.k}")
+        if self.seeds < 1:
+            raise ValueError(f"--seeds must be >= 1, got {self.seeds}")
         if self.batch_size < 1:
             raise ValueError(f"--batch-size must be >= 1, got {self.batch_size}")
         if self.plot_scenes < 0:
@@ -101,6 +108,7 @@ class _Entry:
     acc_sample: dict[str, metrics.MetricAccumulator] = field(default_factory=dict)
     acc_mean: dict[str, metrics.MetricAccumulator] = field(default_factory=dict)
     acc_full: dict[str, metrics.MetricAccumulator] = field(default_factory=dict)
+    acc_seeds: dict[str, list[metrics.MetricAccumulator]] = field(default_factory=dict)  # per network, per seed
 
 
 def horizons_for(kind: str, dt: float, horizon_steps: int) -> list[int]:
@@ -252,6 +260,10 @@ def evaluate(
             e.acc_sample[net] = metrics.MetricAccumulator(metrics=SAMPLE_METRICS, horizons=hs)
             e.acc_mean[net] = metrics.MetricAccumulator(metrics=MEAN_METRICS, horizons=hs)
             e.acc_full[net] = metrics.MetricAccumulator(metrics=FULL_HORIZON_METRICS, horizons=(None,))
+            if settings.seeds > 1:
+                e.acc_seeds[net] = [
+                    metrics.MetricAccumulator(metrics=("min_ade",), horizons=hs) for _ in range(settings.seeds)
+                ]
         if isinstance(e.predictor, torch.nn.Module):
             e.predictor.to(device)
     collators: dict[DataSettings | None, Any] = {}
@@ -260,7 +272,10 @@ def evaluate(
         if key not in collators:
             collators[key] = make_collator(data.maps, key or DataSettings(), use_context=key is not None)
     generators = {
-        e.label: torch.Generator(device=device).manual_seed(settings.seed * 1000 + i) for i, e in enumerate(entries)
+        e.label: [
+            torch.Generator(device=device).manual_seed((settings.seed + r) * 1000 + i) for r in range(settings.seeds)
+        ]
+        for i, e in enumerate(entries)
     }
 
     counts: dict[str, dict[str, int]] = {}
@@ -278,26 +293,31 @@ def evaluate(
             batches = {key: collate(items).to(device) for key, collate in collators.items()}
             for e in entries:
                 batch = batches[_collate_key(e, settings.no_context)]
-                gen = generators[e.label]
-                with torch.inference_mode():
-                    observed = batch.without_future()
-                    sampled = e.predictor.predict(
-                        observed, settings.k, horizon_steps=e.horizon_steps, generator=gen, mode="sample"
-                    )
-                    mean = e.predictor.predict(observed, 1, horizon_steps=e.horizon_steps, generator=gen, mode="mean")
-                x = _metric_inputs(batch, sampled, data.dt, data.kind)
-                e.acc_sample[net].update(x)
-                e.acc_full[net].update(x)
+                observed = batch.without_future()
+                for r, gen in enumerate(generators[e.label]):
+                    with torch.inference_mode():
+                        sampled = e.predictor.predict(
+                            observed, settings.k, horizon_steps=e.horizon_steps, generator=gen, mode="sample"
+                        )
+                        if r == 0:  # the prior's mean: no randomness, once (after the first draw, as always)
+                            h = e.horizon_steps
+                            mean = e.predictor.predict(observed, 1, horizon_steps=h, generator=gen, mode="mean")
+                    x = _metric_inputs(batch, sampled, data.dt, data.kind)
+                    e.acc_sample[net].update(x)
+                    e.acc_full[net].update(x)
+                    if e.acc_seeds:
+                        e.acc_seeds[net][r].update(x)
                 e.acc_mean[net].update(_metric_inputs(batch, mean, data.dt, data.kind))
     counts[ALL] = {k: sum(c[k] for c in counts.values()) for k in ("scenes", "agents")}
 
-    results = {e.label: _entry_results(e, networks, horizons, data.dt, settings.k) for e in entries}
+    results = {e.label: _entry_results(e, networks, horizons, data.dt, settings.k, settings.seeds) for e in entries}
     report = {
         "settings": {
             "dataset": str(data.path.resolve()),
             "split": settings.split,
             "k": settings.k,
             "seed": settings.seed,
+            "seeds": settings.seeds,
             "network": settings.network,
             "no_context": settings.no_context,
             "kind": data.kind,
@@ -339,9 +359,23 @@ def _single_process():  # type: ignore[no-untyped-def]
     return DistInfo()
 
 
-def _entry_results(e: _Entry, networks: list[str], horizons: list[int], dt: float, k: int) -> dict[str, Any]:
-    """Per network (and ``all``) the figures of one predictor, keyed by horizon (``"2.0s"``) and ``full``."""
+def _entry_results(
+    e: _Entry, networks: list[str], horizons: list[int], dt: float, k: int, seeds: int = 1
+) -> dict[str, Any]:
+    """Per network (and ``all``) the figures of one predictor, keyed by horizon (``"2.0s"``) and ``full``; with
+    ``seeds`` > 1 the sampled figures are means over the runs and ``minADE_K_by_seed`` lists each run's."""
     out: dict[str, Any] = {}
+    by_seed: dict[str, list[dict[str, float]]] = {}
+    if e.acc_seeds:
+        for net in networks:
+            by_seed[net] = [acc.result() for acc in e.acc_seeds[net]]
+        pooled: list[metrics.MetricAccumulator] = []
+        for r in range(seeds):
+            acc = metrics.MetricAccumulator(metrics=("min_ade",), horizons=e.acc_sample[networks[0]].horizons)
+            for net in networks:
+                acc.merge(e.acc_seeds[net][r])
+            pooled.append(acc)
+        by_seed[ALL] = [acc.result() for acc in pooled]
     pooled_s = metrics.MetricAccumulator(metrics=SAMPLE_METRICS, horizons=e.acc_sample[networks[0]].horizons)
     pooled_m = metrics.MetricAccumulator(metrics=MEAN_METRICS, horizons=e.acc_mean[networks[0]].horizons)
     pooled_f = metrics.MetricAccumulator(metrics=FULL_HORIZON_METRICS, horizons=(None,))
@@ -368,13 +402,17 @@ def _entry_results(e: _Entry, networks: list[str], horizons: list[int], dt: floa
                 "kde_nll": rs.get(key("kde_nll", h), math.nan),
                 "ADE_1_mean": rm.get(key("min_ade", h), math.nan),
                 "FDE_1_mean": rm.get(key("fde_of_best", h), math.nan),
-                "agents": acc_s.counts.get(key("min_ade", h), 0),
+                "agents": acc_s.counts.get(key("min_ade", h), 0) // seeds,
             }
+            if net in by_seed:
+                per[f"{h * dt:.1f}s"][f"minADE_{k}_by_seed"] = [
+                    r.get(key("min_ade", h), math.nan) for r in by_seed[net]
+                ]
         per["full"] = {
             "cross_collision_rate": rf.get("cross_collision_rate", math.nan),
             "kinematic_feasibility": rf.get("kinematic_feasibility", math.nan),
-            "collision_pairs": acc_f.counts.get("cross_collision_rate", 0),
-            "feasibility_steps": acc_f.counts.get("kinematic_feasibility", 0),
+            "collision_pairs": acc_f.counts.get("cross_collision_rate", 0) // seeds,
+            "feasibility_steps": acc_f.counts.get("kinematic_feasibility", 0) // seeds,
         }
         out[net] = per
     return out
@@ -403,7 +441,8 @@ def format_table(report: Mapping[str, Any]) -> str:
         f"# {report['settings']['split']} split of {report['settings']['dataset']}",
         "",
         f"minADE_{k} / minFDE_{k} in metres (FDE of the ADE-best sample); K = 1 (prior mean) in results.json."
-        + (" No context maps used." if report["settings"]["no_context"] else ""),
+        + (" No context maps used." if report["settings"]["no_context"] else "")
+        + _seeds_note(report),
         "",
         "| scenario | horizon | " + " | ".join(models) + " |",
         "|---|---|" + "---|" * len(models),
@@ -437,6 +476,26 @@ def format_table(report: Mapping[str, Any]) -> str:
                 f"| {last.get('agents', 0)} |"
             )
     return "\n".join(lines) + "\n"
+
+
+def _seeds_note(report: Mapping[str, Any]) -> str:
+    """With several seeds: that the figures are means, and each model's range of minADE_K at the full horizon."""
+    seeds = report["settings"].get("seeds", 1)
+    if seeds < 2:
+        return ""
+    k = report["settings"]["k"]
+    ranges = []
+    for model, per_net in report["results"].items():
+        per = per_net.get(ALL, {})
+        steps = [h for h in per if h != "full"]
+        runs = [v for v in per[steps[-1]].get(f"minADE_{k}_by_seed", []) if v is not None] if steps else []
+        if runs:
+            ranges.append(f"{model} {_fmt(min(runs))}-{_fmt(max(runs))}")
+    seed = report["settings"]["seed"]
+    return (
+        f" Sampled figures: means over {seeds} generator seeds ({seed}..{seed + seeds - 1}); minADE_{k} at the full"
+        f" horizon, all networks, ranged {', '.join(ranges)} m over them."
+    )
 
 
 def _plot_horizons(

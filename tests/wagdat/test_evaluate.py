@@ -121,3 +121,29 @@ def test_evaluate_bad_inputs(trained: tuple[Path, Path], tmp_path: Path) -> None
 def test_networks_come_in_the_papers_order_then_by_name() -> None:
     names = ["town", "highway_ramp", "roundabout", "alpha", "intersection", "roundabout"]
     assert network_order(names) == ["roundabout", "intersection", "highway_ramp", "alpha", "town"]
+
+
+def test_several_seeds_average_runs_that_each_match_a_single_seed_run(
+    trained: tuple[Path, Path], tmp_path: Path
+) -> None:
+    """``--seeds 2`` from seed 3: each run is the one-seed evaluation with seed 3 or 4; the figures are their means."""
+    dataset, ckpt = trained
+    one = [
+        evaluate([ckpt], dataset, tmp_path / f"s{s}", ["cvm-s"], EvalSettings(k=4, seed=s, plot_scenes=0))
+        for s in (3, 4)
+    ]
+    two = evaluate([ckpt], dataset, tmp_path / "two", ["cvm-s"], EvalSettings(k=4, seed=3, seeds=2, plot_scenes=0))
+    assert two["settings"]["seeds"] == 2
+    for net in ("roundabout", "intersection", "all"):
+        for h in ("1.0s", "5.0s"):
+            runs = [o["results"]["cvm-s"][net][h] for o in one]
+            both = two["results"]["cvm-s"][net][h]
+            assert both["minADE_4_by_seed"] == pytest.approx([r["minADE_4"] for r in runs], rel=1e-9)
+            assert both["minADE_4"] == pytest.approx(sum(r["minADE_4"] for r in runs) / 2, rel=1e-9)
+            assert both["agents"] == runs[0]["agents"]
+            assert both["ADE_1_mean"] == runs[0]["ADE_1_mean"]  # the prior's mean: once
+    assert runs[0]["minADE_4"] != runs[1]["minADE_4"]  # the two seeds differ, so the test can tell
+    assert "means over 2 generator seeds (3..4)" in format_table(two)
+    assert "minADE_4_by_seed" not in one[0]["results"]["cvm-s"]["all"]["5.0s"]
+    with pytest.raises(ValueError, match="--seeds"):
+        EvalSettings(seeds=0)
