@@ -490,7 +490,7 @@ def _seeds_note(report: Mapping[str, Any]) -> str:
         steps = [h for h in per if h != "full"]
         runs = [v for v in per[steps[-1]].get(f"minADE_{k}_by_seed", []) if v is not None] if steps else []
         if runs:
-            ranges.append(f"{model} {_fmt(min(runs))}-{_fmt(max(runs))}")
+            ranges.append(f"{model} {_fmt(min(runs), 4)}-{_fmt(max(runs), 4)}")
     seed = report["settings"]["seed"]
     return (
         f" Sampled figures: means over {seeds} generator seeds ({seed}..{seed + seeds - 1}); minADE_{k} at the full"
