@@ -86,9 +86,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
             )
             await loop.run_in_executor(executor, pool.start)
             predict = _in_pool(pool)
-    except (UserError, Exception) as exc:
-        if pool is not None:
-            pool.close(0.0)
+    except (UserError, Exception) as exc:  # a pool that failed to start has stopped its processes itself
         executor.shutdown(wait=False, cancel_futures=True)
         message = str(exc) if isinstance(exc, UserError) else f"warm-up failed: {type(exc).__name__}: {exc}"
         state.startup_error = message

@@ -105,10 +105,9 @@ class _Entry:
     source: str
     data: DataSettings | None  # patch settings when it reads context, else None
     horizon_steps: int
-    acc_sample: dict[str, metrics.MetricAccumulator] = field(default_factory=dict)
+    acc_sample: dict[str, list[metrics.MetricAccumulator]] = field(default_factory=dict)  # per network, per seed
     acc_mean: dict[str, metrics.MetricAccumulator] = field(default_factory=dict)
     acc_full: dict[str, metrics.MetricAccumulator] = field(default_factory=dict)
-    acc_seeds: dict[str, list[metrics.MetricAccumulator]] = field(default_factory=dict)  # per network, per seed
 
 
 def horizons_for(kind: str, dt: float, horizon_steps: int) -> list[int]:
@@ -257,13 +256,11 @@ def evaluate(
     for e in entries:
         hs = [h for h in horizons if h <= e.horizon_steps]
         for net in networks:
-            e.acc_sample[net] = metrics.MetricAccumulator(metrics=SAMPLE_METRICS, horizons=hs)
+            e.acc_sample[net] = [
+                metrics.MetricAccumulator(metrics=SAMPLE_METRICS, horizons=hs) for _ in range(settings.seeds)
+            ]
             e.acc_mean[net] = metrics.MetricAccumulator(metrics=MEAN_METRICS, horizons=hs)
             e.acc_full[net] = metrics.MetricAccumulator(metrics=FULL_HORIZON_METRICS, horizons=(None,))
-            if settings.seeds > 1:
-                e.acc_seeds[net] = [
-                    metrics.MetricAccumulator(metrics=("min_ade",), horizons=hs) for _ in range(settings.seeds)
-                ]
         if isinstance(e.predictor, torch.nn.Module):
             e.predictor.to(device)
     collators: dict[DataSettings | None, Any] = {}
@@ -303,14 +300,12 @@ def evaluate(
                             h = e.horizon_steps
                             mean = e.predictor.predict(observed, 1, horizon_steps=h, generator=gen, mode="mean")
                     x = _metric_inputs(batch, sampled, data.dt, data.kind)
-                    e.acc_sample[net].update(x)
+                    e.acc_sample[net][r].update(x)
                     e.acc_full[net].update(x)
-                    if e.acc_seeds:
-                        e.acc_seeds[net][r].update(x)
                 e.acc_mean[net].update(_metric_inputs(batch, mean, data.dt, data.kind))
     counts[ALL] = {k: sum(c[k] for c in counts.values()) for k in ("scenes", "agents")}
 
-    results = {e.label: _entry_results(e, networks, horizons, data.dt, settings.k, settings.seeds) for e in entries}
+    results = {e.label: _entry_results(e, networks, horizons, data.dt, settings.k) for e in entries}
     report = {
         "settings": {
             "dataset": str(data.path.resolve()),
@@ -359,34 +354,26 @@ def _single_process():  # type: ignore[no-untyped-def]
     return DistInfo()
 
 
-def _entry_results(
-    e: _Entry, networks: list[str], horizons: list[int], dt: float, k: int, seeds: int = 1
-) -> dict[str, Any]:
+def _merged(accs: list[metrics.MetricAccumulator]) -> metrics.MetricAccumulator:
+    out = metrics.MetricAccumulator(metrics=accs[0].metrics, horizons=accs[0].horizons)
+    for acc in accs:
+        out.merge(acc)
+    return out
+
+
+def _entry_results(e: _Entry, networks: list[str], horizons: list[int], dt: float, k: int) -> dict[str, Any]:
     """Per network (and ``all``) the figures of one predictor, keyed by horizon (``"2.0s"``) and ``full``; with
-    ``seeds`` > 1 the sampled figures are means over the runs and ``minADE_K_by_seed`` lists each run's."""
+    several seeds the sampled figures are means over the runs and ``minADE_K_by_seed`` lists each run's."""
     out: dict[str, Any] = {}
-    by_seed: dict[str, list[dict[str, float]]] = {}
-    if e.acc_seeds:
-        for net in networks:
-            by_seed[net] = [acc.result() for acc in e.acc_seeds[net]]
-        pooled: list[metrics.MetricAccumulator] = []
-        for r in range(seeds):
-            acc = metrics.MetricAccumulator(metrics=("min_ade",), horizons=e.acc_sample[networks[0]].horizons)
-            for net in networks:
-                acc.merge(e.acc_seeds[net][r])
-            pooled.append(acc)
-        by_seed[ALL] = [acc.result() for acc in pooled]
-    pooled_s = metrics.MetricAccumulator(metrics=SAMPLE_METRICS, horizons=e.acc_sample[networks[0]].horizons)
-    pooled_m = metrics.MetricAccumulator(metrics=MEAN_METRICS, horizons=e.acc_mean[networks[0]].horizons)
-    pooled_f = metrics.MetricAccumulator(metrics=FULL_HORIZON_METRICS, horizons=(None,))
-    groups = []
-    for net in networks:
-        pooled_s.merge(e.acc_sample[net])
-        pooled_m.merge(e.acc_mean[net])
-        pooled_f.merge(e.acc_full[net])
-        groups.append((net, e.acc_sample[net], e.acc_mean[net], e.acc_full[net]))
-    groups.append((ALL, pooled_s, pooled_m, pooled_f))
-    for net, acc_s, acc_m, acc_f in groups:
+    seeds = len(e.acc_sample[networks[0]])
+    per_seed = {net: e.acc_sample[net] for net in networks}  # [seed] per network, then all networks pooled
+    per_seed[ALL] = [_merged([e.acc_sample[net][r] for net in networks]) for r in range(seeds)]
+    pooled_m = _merged([e.acc_mean[net] for net in networks])
+    pooled_f = _merged([e.acc_full[net] for net in networks])
+    groups = [(net, e.acc_mean[net], e.acc_full[net]) for net in networks] + [(ALL, pooled_m, pooled_f)]
+    for net, acc_m, acc_f in groups:
+        acc_s = _merged(per_seed[net])
+        by_seed = [acc.result() for acc in per_seed[net]] if seeds > 1 else None
         rs, rm, rf = acc_s.result(), acc_m.result(), acc_f.result()
         per: dict[str, Any] = {}
         for h in horizons:
@@ -404,10 +391,8 @@ def _entry_results(
                 "FDE_1_mean": rm.get(key("fde_of_best", h), math.nan),
                 "agents": acc_s.counts.get(key("min_ade", h), 0) // seeds,
             }
-            if net in by_seed:
-                per[f"{h * dt:.1f}s"][f"minADE_{k}_by_seed"] = [
-                    r.get(key("min_ade", h), math.nan) for r in by_seed[net]
-                ]
+            if by_seed is not None:
+                per[f"{h * dt:.1f}s"][f"minADE_{k}_by_seed"] = [r.get(key("min_ade", h), math.nan) for r in by_seed]
         per["full"] = {
             "cross_collision_rate": rf.get("cross_collision_rate", math.nan),
             "kinematic_feasibility": rf.get("kinematic_feasibility", math.nan),
