@@ -262,6 +262,20 @@ def patch_offsets(spec: PatchSpec) -> Tensor:
     return torch.stack([fwd, left], dim=-1)
 
 
+def _affine_grid(theta: Tensor, p: int) -> Tensor:
+    """``F.affine_grid(theta, [M, 1, P, P], align_corners=False)`` by broadcasting: ``theta [M, 2, 3]`` ->
+    ``[M, P, P, 2]``. The same values (to float rounding) in about a fifth of its time on the CPU, where
+    ``affine_grid`` multiplies a materialised base grid by every ``theta`` (measured: a third of a training batch's
+    collation)."""
+    ticks = (torch.arange(p, dtype=theta.dtype, device=theta.device) * 2 + 1) / p - 1  # cell centres in [-1, 1]
+    coords = []
+    for row in (0, 1):
+        along_cols = theta[:, row, 0, None] * ticks  # [M, P] (output x: the column index)
+        along_rows = torch.addcmul(theta[:, row, 2, None], theta[:, row, 1, None], ticks)  # [M, P] (output y)
+        coords.append(along_rows[:, :, None] + along_cols[:, None, :])  # [M, P, P]
+    return torch.stack(coords, dim=-1)
+
+
 def sample_patches(cmap: ContextMap, xy: Tensor, heading: Tensor, spec: PatchSpec) -> Tensor:
     """Agent-centred, heading-aligned patches of one map, for any number of agents and steps in one call.
 
@@ -301,7 +315,7 @@ def sample_patches(cmap: ContextMap, xy: Tensor, heading: Tensor, spec: PatchSpe
         ],
         dim=1,
     )  # [M, 2, 3]
-    grid = F.affine_grid(theta, [m, 1, p, p], align_corners=False)  # [M, P, P, 2]
+    grid = _affine_grid(theta, p)  # [M, P, P, 2]
     img = cmap.stacked.to(grid.dtype)[None]  # [1, 3, H, W]
     out = F.grid_sample(img, grid.reshape(1, m * p, p, 2), mode="bilinear", padding_mode="zeros", align_corners=False)
     out = out[0].reshape(3, m, p * p)  # [3, M, P*P]

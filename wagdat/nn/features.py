@@ -122,10 +122,45 @@ class RelationMLP(nn.Module):
         return self.net(x)
 
 
+# The largest conv layer (input size x output size) run as one dense matrix product (below): 1 MiB of float32.
+DENSE_CONV_MAX = 1 << 18
+
+
+def conv_as_matrix_index(c_in: int, c_out: int, side_in: int, kernel: int, stride: int, padding: int) -> Tensor:
+    """Where each entry of a conv layer's dense matrix comes from in its weight.
+
+    A conv layer on a small input is a linear map from ``c_in * side_in^2`` to ``c_out * side_out^2`` values (both
+    flattened channel-major, as ``flatten(1)`` lays out [C, S, S]). Entry (input (ci, hi, wi), output (co, ho, wo))
+    is ``weight[co, ci, hi - ho * stride + padding, wi - wo * stride + padding]`` where that tap lies inside the
+    kernel, else 0.
+
+    Returns:
+        [c_in * side_in^2, c_out * side_out^2] indices into ``weight.flatten()`` with one zero appended (the index
+        ``weight.numel()`` stands for the zero).
+    """
+    side_out = (side_in + 2 * padding - kernel) // stride + 1
+    pos_in, pos_out = torch.arange(side_in), torch.arange(side_out)
+    tap = pos_in[:, None] - pos_out[None, :] * stride + padding  # [side_in, side_out]
+    inside = (tap >= 0) & (tap < kernel)
+    tap = tap.clamp(0, kernel - 1)
+    ci = torch.arange(c_in).view(c_in, 1, 1, 1, 1, 1)
+    co = torch.arange(c_out).view(1, 1, 1, c_out, 1, 1)
+    kh, kw = tap.view(1, side_in, 1, 1, side_out, 1), tap.view(1, 1, side_in, 1, 1, side_out)
+    idx = ((co * c_in + ci) * kernel + kh) * kernel + kw
+    valid = inside.view(1, side_in, 1, 1, side_out, 1) & inside.view(1, 1, side_in, 1, 1, side_out)
+    zero = c_out * c_in * kernel * kernel
+    return torch.where(valid, idx, torch.full_like(idx, zero)).reshape(c_in * side_in**2, c_out * side_out**2)
+
+
 class ContextCNN(nn.Module):
     """Context encoder: conv layers (zero padding, LeakyReLU) over a (density, vx, vy) patch, then a linear map.
 
     Run it once over all valid (agent, step) patches gathered into one tensor; padding never reaches it.
+
+    The trailing layers, whose inputs are a few cells wide (4 x 4 and 2 x 2 with the defaults), run as one dense
+    matrix product each (``conv_as_matrix_index``): the same linear map as the convolution, with the weights
+    gathered into the matrix on every call (so they train as conv weights and the state dict is unchanged), and
+    several times faster on the CPU than the convolution's backward pass on such small inputs.
 
     Shapes:
         input [M, 3, P, P] -> output [M, out_dim].
@@ -144,15 +179,40 @@ class ContextCNN(nn.Module):
         super().__init__()
         self.patch_size, self.out_dim = patch_size, out_dim
         mods: list[nn.Module] = []
+        shapes: list[tuple[int, int, int, int]] = []  # (c_in, c_out, side_in, stride)
         c_in, side = in_channels, patch_size
         for c_out, stride in zip(channels, strides, strict=True):
             mods += [nn.Conv2d(c_in, c_out, kernel, stride=stride, padding=kernel // 2), nn.LeakyReLU(negative_slope)]
+            shapes.append((c_in, c_out, side, stride))
             c_in, side = c_out, (side + 2 * (kernel // 2) - kernel) // stride + 1
         self.convs = nn.Sequential(*mods)
         self.head = nn.Linear(c_in * side * side, out_dim)
+        # Dense layers form a suffix: the tensor is flattened once, before the first of them.
+        self.first_dense = len(shapes)
+        for k in range(len(shapes) - 1, -1, -1):
+            ci, co, s_in, st = shapes[k]
+            s_out = (s_in + 2 * (kernel // 2) - kernel) // st + 1
+            if ci * s_in * s_in * co * s_out * s_out > DENSE_CONV_MAX:
+                break
+            self.first_dense = k
+        for k in range(self.first_dense, len(shapes)):
+            ci, co, s_in, st = shapes[k]
+            index = conv_as_matrix_index(ci, co, s_in, kernel, st, kernel // 2)
+            self.register_buffer(f"dense_index_{k}", index, persistent=False)
 
     def forward(self, patches: Tensor) -> Tensor:
-        h = self.convs(patches)  # [M, C, S, S]
+        h = patches
+        for k in range(len(self.convs) // 2):
+            conv, act = self.convs[2 * k], self.convs[2 * k + 1]
+            if k < self.first_dense:
+                h = act(conv(h))  # [M, C, S, S]
+                continue
+            if k == self.first_dense:
+                h = h.flatten(1)
+            index: Tensor = getattr(self, f"dense_index_{k}")
+            matrix = torch.cat([conv.weight.reshape(-1), conv.weight.new_zeros(1)])[index]  # [in, out]
+            bias = conv.bias.repeat_interleave(index.shape[1] // conv.bias.shape[0])
+            h = act(torch.addmm(bias, h, matrix))  # [M, C * S * S], channel-major like flatten(1)
         return self.head(h.flatten(1))  # [M, out_dim]
 
     def __repr__(self) -> str:

@@ -6,8 +6,9 @@ import math
 import numpy as np
 import pytest
 import torch
+import torch.nn.functional as F
 
-from wagdat.data.context import ContextMap, PatchSpec, sample_patches
+from wagdat.data.context import ContextMap, PatchSpec, _affine_grid, sample_patches
 from wagdat.errors import UserError
 
 
@@ -151,3 +152,10 @@ def test_patch_spec_validation() -> None:
         PatchSpec(size=0)
     with pytest.raises(ValueError, match="resolution"):
         PatchSpec(resolution=-1.0)
+
+
+def test_affine_grid_equals_torch_affine_grid() -> None:
+    theta = torch.randn(50, 2, 3, generator=torch.Generator().manual_seed(0))
+    for p in (1, 4, 16):
+        expected = F.affine_grid(theta, [50, 1, p, p], align_corners=False)
+        torch.testing.assert_close(_affine_grid(theta, p), expected, atol=1e-6, rtol=1e-6)

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 
+import pytest
 import torch
 
 from wagdat.config import FeatureConfig
-from wagdat.nn.features import ContextCNN, FeatureExtractor, agent_frame_states, pair_relations
+from wagdat.nn.features import ContextCNN, FeatureExtractor, agent_frame_states, conv_as_matrix_index, pair_relations
 
 
 def test_pair_relations_in_i_frame_and_asymmetric() -> None:
@@ -38,6 +39,43 @@ def test_context_cnn_shapes() -> None:
     assert cnn(torch.randn(7, 3, 16, 16)).shape == (7, 32)
     assert cnn(torch.randn(0, 3, 16, 16)).shape == (0, 32)
     assert len(cnn.convs) == 10  # 5 conv layers + activations
+
+
+@pytest.mark.parametrize(
+    ("patch", "channels", "strides", "first_dense"),
+    [
+        (16, (8, 16, 16, 16, 16), (2, 2, 2, 1, 1), 1),  # the default: layers 2-5 as matrices
+        (16, (8, 8, 16, 16, 16), (2, 1, 2, 1, 1), 1),  # a matrix of exactly DENSE_CONV_MAX entries
+        (8, (8, 16, 16, 16, 16), (2, 2, 2, 1, 1), 0),  # every layer
+        (32, (8, 16, 16, 16, 16), (2, 2, 2, 1, 1), 2),
+    ],
+)
+def test_context_cnn_dense_layers_equal_the_convolutions(patch, channels, strides, first_dense) -> None:
+    torch.manual_seed(0)
+    cnn = ContextCNN(patch, channels, strides, 5, 32)
+    assert cnn.first_dense == first_dense
+    x = torch.randn(9, 3, patch, patch)
+    h = x
+    for layer in cnn.convs:  # the plain Conv2d / LeakyReLU stack the state dict describes
+        h = layer(h)
+    reference = cnn.head(h.flatten(1))
+    out = cnn(x)
+    torch.testing.assert_close(out, reference, atol=1e-6, rtol=1e-5)
+    params = list(cnn.parameters())
+    grads = torch.autograd.grad(out.square().sum(), params)
+    reference_grads = torch.autograd.grad(reference.square().sum(), params)
+    for g, r in zip(grads, reference_grads, strict=True):
+        torch.testing.assert_close(g, r, atol=1e-5, rtol=1e-4)
+
+
+def test_conv_as_matrix_index_maps_taps_and_padding() -> None:
+    # One channel, 3 x 3 input, 3 x 3 kernel, stride 1, padding 1: output (0, 0) sees input (0, 0) through the
+    # kernel's centre tap (1, 1) and input (2, 2) not at all.
+    index = conv_as_matrix_index(1, 1, 3, 3, 1, 1)
+    assert index.shape == (9, 9)
+    assert index[0, 0] == 1 * 3 + 1
+    assert index[1, 0] == 1 * 3 + 2  # input (0, 1) is one tap to the right of output (0, 0)
+    assert index[8, 0] == 9  # the appended zero
 
 
 def test_edges_threshold_self_loops_and_masks() -> None:
