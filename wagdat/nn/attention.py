@@ -39,6 +39,59 @@ def squared_distances(v: Tensor) -> Tensor:
     return d2.clamp_min(0).masked_fill(eye, 0.0)
 
 
+class _KernelAttention(torch.autograd.Function):
+    """``masked_softmax(-(lambda_h node_sq + mu_h edge_sq), allowed)`` over the last axis, for every head at once,
+    with a hand-written backward pass.
+
+    Written out with autograd, the [G, H, N, N] energy took seven passes forward (two products, a sum, a negation,
+    the mask, the softmax, the row mask) and as many backward, with their intermediates kept; here it is four
+    forward (one product, one fused multiply-add, the mask, the softmax; the empty rows' fill touches them alone
+    through a broadcast mask) and the softmax's fused backward plus two matrix products, which give the gradients
+    of both inputs and of both coefficient vectors: about half the layer's time forward + backward on the CPU
+    (measured over 160 graphs of 60 nodes, 4 heads).
+    """
+
+    @staticmethod
+    def forward(ctx, node_sq: Tensor, edge_sq: Tensor, lambdas: Tensor, mus: Tensor, allowed: Tensor) -> Tensor:  # type: ignore[override]
+        heads = lambdas.shape[0]
+        logits = torch.mul(node_sq[:, None], -lambdas.view(1, heads, 1, 1))  # [G, H, N, N]
+        logits.addcmul_(edge_sq[:, None], mus.view(1, heads, 1, 1), value=-1.0)
+        logits.masked_fill_(~allowed[:, None], _MASKED)
+        alpha = torch.softmax(logits, dim=-1)
+        del logits
+        alpha.masked_fill_(~allowed.any(-1)[:, None, :, None], 0.0)  # rows with no valid entry: 0, not uniform
+        ctx.save_for_backward(alpha, node_sq, edge_sq, lambdas, mus)
+        return alpha
+
+    @staticmethod
+    def backward(ctx, grad_alpha: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor, None]:  # type: ignore[override]
+        alpha, node_sq, edge_sq, lambdas, mus = ctx.saved_tensors
+        g, h, n, _ = alpha.shape
+        # d logits; 0 wherever alpha is 0 (masked entries, empty rows), so no gradient leaks through the mask.
+        d_logits = torch._softmax_backward_data(grad_alpha.contiguous(), alpha, -1, alpha.dtype).view(g, h, n * n)
+        # logits = -(lambda_h node_sq + mu_h edge_sq): both inputs' gradients in one product over the heads, both
+        # coefficients' in one product over the pairs.
+        d_pairs = torch.matmul(torch.stack([lambdas, mus]), d_logits).neg_().view(g, 2, n, n)  # [G, 2, N, N]
+        pairs = torch.stack([node_sq, edge_sq], dim=-1).view(g, n * n, 2)
+        d_coef = torch.bmm(d_logits, pairs).sum(0).neg_()  # [H, 2]
+        return d_pairs[:, 0], d_pairs[:, 1], d_coef[:, 0], d_coef[:, 1], None
+
+
+def kernel_attention(node_sq: Tensor, edge_sq: Tensor, lambdas: Tensor, mus: Tensor, allowed: Tensor) -> Tensor:
+    """The topological attention's coefficients.
+
+    Args:
+        node_sq, edge_sq: [G, N, N] ``|v_i - v_j|^2`` and ``|e_ij|^2``.
+        lambdas, mus: [H] positive scales.
+        allowed: [G, N, N] bool, the neighbours of each i.
+
+    Returns:
+        [G, H, N, N]: ``softmax_j(-(lambda_h node_sq + mu_h edge_sq))`` over the allowed j, exactly 0 elsewhere and
+        on rows with no allowed entry (as ``masked_softmax``).
+    """
+    return _KernelAttention.apply(node_sq, edge_sq, lambdas, mus, allowed)
+
+
 class TopologicalAttention(nn.Module):
     """One GDAT round over G independent graphs of N (padded) nodes.
 
@@ -97,17 +150,14 @@ class TopologicalAttention(nn.Module):
         self, nodes: Tensor, node_mask: Tensor, edge_sq: Tensor, adjacency: Tensor, prior: Tensor | None = None
     ) -> tuple[Tensor, Tensor]:
         g, n, d = nodes.shape
-        adj = adjacency[:, None]  # [G, 1, N, N]
         if self.use_attention:
-            energy = self.lambdas[None, :, None, None] * squared_distances(nodes)[:, None] + (
-                self.mus[None, :, None, None] * edge_sq[:, None]
-            )  # [G, H, N, N]
-            if prior is not None:
-                energy = energy * prior[:, None]
-            logits = -energy
+            node_sq = squared_distances(nodes)  # [G, N, N]
+            if prior is not None:  # A_ij (lambda |v_i - v_j|^2 + mu |e_ij|^2), the prior folded into both terms
+                node_sq, edge_sq = node_sq * prior, edge_sq * prior
+            alpha = kernel_attention(node_sq, edge_sq, self.lambdas, self.mus, adjacency)  # [G, H, N, N]
         else:
             logits = nodes.new_zeros(g, self.heads, n, n)
-        alpha = masked_softmax(logits, adj.expand(g, self.heads, n, n), dim=-1)  # [G, H, N, N]
+            alpha = masked_softmax(logits, adjacency[:, None].expand(g, self.heads, n, n), dim=-1)
         values = F.leaky_relu(self.weight(nodes), self.negative_slope)  # [G, N, D]
         values = values.view(g, n, self.heads, d // self.heads).transpose(1, 2)  # [G, H, N, D/H]
         message = (alpha @ values).transpose(1, 2).reshape(g, n, d)  # [G, N, D]

@@ -6,7 +6,13 @@ import math
 
 import torch
 
-from wagdat.nn.attention import TemporalAttention, TopologicalAttention, masked_softmax, squared_distances
+from wagdat.nn.attention import (
+    TemporalAttention,
+    TopologicalAttention,
+    kernel_attention,
+    masked_softmax,
+    squared_distances,
+)
 
 
 def test_masked_softmax_rows() -> None:
@@ -57,6 +63,11 @@ def test_topological_coefficients_match_hand_computation() -> None:
     assert bool((alpha[0, 0, 3] == 0).all()) and bool((alpha[0, 0, :, 3] == 0).all())
     assert bool(((alpha >= 0) & (alpha <= 1)).all())
     assert bool((out[0, 3] == 0).all())
+    # A prior A_ij scales both terms: A_01 = 0.5 halves the energy of the pair (0, 1) to 2.
+    prior = torch.ones_like(edge_sq)
+    prior[0, 0, 1] = 0.5
+    _, alpha_prior = layer(nodes, mask, edge_sq, adj, prior)
+    torch.testing.assert_close(alpha_prior[0, 0, 0, :2], torch.softmax(-torch.tensor([1.0, 2.0]), 0))
 
 
 def test_no_attention_gives_equal_coefficients() -> None:
@@ -102,3 +113,29 @@ def test_temporal_attention_weights() -> None:
     # Without attention: the mean over valid steps.
     pooled, _ = TemporalAttention(8, heads=2, use_attention=False)(nodes, mask)
     torch.testing.assert_close(pooled[0, 1], nodes[0, 1, [1, 3]].mean(0))
+
+
+def test_kernel_attention_matches_autograd_reference_and_gradcheck() -> None:
+    gen = torch.Generator().manual_seed(3)
+    g, n, h = 3, 5, 4
+    node_sq = torch.rand(g, n, n, dtype=torch.float64, generator=gen, requires_grad=True)
+    edge_sq = torch.rand(g, n, n, dtype=torch.float64, generator=gen, requires_grad=True)
+    lambdas = torch.rand(h, dtype=torch.float64, generator=gen, requires_grad=True)
+    mus = torch.rand(h, dtype=torch.float64, generator=gen, requires_grad=True)
+    allowed = torch.rand(g, n, n, generator=gen) < 0.6
+    allowed[0, 2] = False  # a row with no neighbour: zeros, as masked_softmax gives
+    inputs = (node_sq, edge_sq, lambdas, mus)
+
+    def reference(a, b, lam, mu):  # type: ignore[no-untyped-def]
+        energy = lam[None, :, None, None] * a[:, None] + mu[None, :, None, None] * b[:, None]
+        return masked_softmax(-energy, allowed[:, None].expand(g, h, n, n), dim=-1)
+
+    alpha = kernel_attention(*inputs, allowed)
+    torch.testing.assert_close(alpha, reference(*inputs))
+    assert torch.all(alpha[0, :, 2] == 0)
+    weights = torch.rand(g, h, n, n, dtype=torch.float64, generator=gen)
+    grads = torch.autograd.grad((alpha * weights).sum(), inputs)
+    expected = torch.autograd.grad((reference(*inputs) * weights).sum(), inputs)
+    for got, want in zip(grads, expected, strict=True):
+        torch.testing.assert_close(got, want)
+    assert torch.autograd.gradcheck(lambda a, b, lam, mu: kernel_attention(a, b, lam, mu, allowed), inputs)
