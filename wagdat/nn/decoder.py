@@ -69,10 +69,11 @@ class _GRUCore(nn.Module):
         outs = [self._first_state(x)]
         w_hh, bias_h, b_in = self._recurrence(1.0)
         for _ in range(1, steps):
-            gh = torch.addmm(bias_h, outs[-1], w_hh)  # [M, 3H]
-            rz = torch.sigmoid(gh[:, : 2 * hid])
-            r, z = rz[:, :hid], rz[:, hid:]
-            n = torch.tanh(torch.addcmul(b_in, r, gh[:, 2 * hid :]))
+            # split, not slices: the backward pass of a split is one concatenation, that of each slice a zeroed
+            # [M, 3H] tensor plus a copy (measured: 14 ms of a 390 ms training step).
+            gh_rz, gh_n = torch.addmm(bias_h, outs[-1], w_hh).split([2 * hid, hid], dim=1)  # [M, 2H], [M, H]
+            r, z = torch.sigmoid(gh_rz).split(hid, dim=1)
+            n = torch.tanh(torch.addcmul(b_in, r, gh_n))
             outs.append(torch.lerp(n, outs[-1], z))  # (1 - z) * n + z * h
         return torch.stack(outs, dim=1)  # [M, T, H]
 
@@ -104,10 +105,10 @@ class _GRUCore(nn.Module):
         hidden projection just ``b_hh``. Gate order r, z, n; the reset and update gates in one op each."""
         g, hid = self.gru, self.hidden
         b_hh = g.bias_hh_l0
-        gi = torch.addmm(g.bias_ih_l0, x, g.weight_ih_l0.t())  # [M, 3H]
-        rz = torch.sigmoid(gi[:, : 2 * hid] + b_hh[: 2 * hid])
-        r, z = rz[:, :hid], rz[:, hid:]
-        n = torch.tanh(torch.addcmul(gi[:, 2 * hid :], r, b_hh[2 * hid :]))
+        gi_rz, gi_n = torch.addmm(g.bias_ih_l0, x, g.weight_ih_l0.t()).split([2 * hid, hid], dim=1)
+        b_rz, b_n = b_hh.split([2 * hid, hid])
+        r, z = torch.sigmoid(gi_rz + b_rz).split(hid, dim=1)
+        n = torch.tanh(torch.addcmul(gi_n, r, b_n))
         return n - z * n
 
     def _recurrence(self, n_scale: float) -> tuple[Tensor, Tensor, Tensor]:
