@@ -1,28 +1,63 @@
 """Training throughput of every shipped config on a dataset, and the projected wall time of the default schedule.
 
     python benchmarks/train_speed.py --dataset DIR [--steps 8] [--threads 2] [--configs vehicles.toml,mm_mlp.toml]
+        [--reference --rounds 2]
 
 For each config: the model is built as ``wagdat train`` builds it, one warm-up step is run, then ``--steps``
 optimizer steps (collate included, batches of the config's ``batch_size``) are timed, giving scenes/s and
 agents/s; validation throughput (K = ``val_k`` samples) is timed on a few batches too. The default config
 (``vehicles.toml``) is then projected: ``epochs x (train scenes / train rate + validated scenes / val rate)``,
 and the number of epochs that fit its ``max_train_minutes`` budget. Prints a Markdown table.
+
+With ``--reference`` every config is also timed with the plain forms that the model's fast paths replaced (every
+Context CNN layer through ``Conv2d``, ``F.affine_grid`` for the context patches' grids, the topological attention's
+energy and softmax through autograd), alternating with the shipped code for ``--rounds`` rounds in one run, and
+the ratio of the medians is printed (the GRU's split gates have no switch and run in both).
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import itertools
+import statistics
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import torch
+import torch.nn.functional as F
+from torch import Tensor
 
+import wagdat.data.context as context_module
+import wagdat.nn.attention as attention_module
+import wagdat.nn.features as features_module
 from wagdat.registry import model_class
 from wagdat.train import TrainConfig, _subset_indices, make_collator, make_torch_dataset, maps_state, open_dataset
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "wagdat" / "configs"
 DEFAULT = "vehicles.toml"
+
+
+def _autograd_kernel_attention(node_sq: Tensor, edge_sq: Tensor, lambdas: Tensor, mus: Tensor, allowed: Tensor):  # type: ignore[no-untyped-def]
+    """The attention coefficients as the model computed them before ``kernel_attention``: autograd throughout."""
+    g, n, _ = node_sq.shape
+    h = lambdas.shape[0]
+    energy = lambdas[None, :, None, None] * node_sq[:, None] + mus[None, :, None, None] * edge_sq[:, None]
+    return attention_module.masked_softmax(-energy, allowed[:, None].expand(g, h, n, n), dim=-1)
+
+
+@contextlib.contextmanager
+def reference_implementations() -> Iterator[None]:
+    """Swap the fast paths for their plain forms (module docstring); models must be built inside."""
+    saved = (context_module._affine_grid, attention_module.kernel_attention, features_module.DENSE_CONV_MAX)
+    context_module._affine_grid = lambda theta, p: F.affine_grid(theta, [theta.shape[0], 1, p, p], align_corners=False)
+    attention_module.kernel_attention = _autograd_kernel_attention
+    features_module.DENSE_CONV_MAX = 0  # no Context CNN layer runs as a dense matrix
+    try:
+        yield
+    finally:
+        context_module._affine_grid, attention_module.kernel_attention, features_module.DENSE_CONV_MAX = saved
 
 
 def measure(config_path: Path, data, steps: int, val_batches: int) -> dict[str, float]:  # type: ignore[no-untyped-def]
@@ -102,7 +137,14 @@ def main() -> None:
     parser.add_argument("--val-batches", type=int, default=2)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--configs", default="", help="comma-separated config file names (default: all shipped)")
+    parser.add_argument(
+        "--reference", action="store_true", help="also time the plain implementations, alternating (docstring)"
+    )
+    parser.add_argument("--rounds", type=int, default=2, help="with --reference: rounds of each")
     args = parser.parse_args()
+    if args.reference:
+        compare(args)
+        return
     torch.set_num_threads(args.threads)
     data = open_dataset(args.dataset)
     names = [n for n in args.configs.split(",") if n] or sorted(p.name for p in CONFIG_DIR.glob("*.toml"))
@@ -129,6 +171,37 @@ def main() -> None:
             f"\n{DEFAULT}: {int(r['train_scenes'])} train scenes, {epoch_min:.2f} min per epoch; "
             f"{int(r['epochs'])} epochs would take {total:.1f} min; the {r['budget_min']:.0f} min budget "
             f"fits {min(fit, int(r['epochs']))} epochs."
+        )
+
+
+def compare(args: argparse.Namespace) -> None:
+    """``--reference``: shipped and plain implementations alternating, medians and their ratio per config."""
+    torch.set_num_threads(args.threads)
+    data = open_dataset(args.dataset)
+    names = [n for n in args.configs.split(",") if n] or [DEFAULT]
+    print(f"dataset {args.dataset}: torch threads {args.threads}, {args.steps} timed steps, {args.rounds} rounds each")
+    print("| config | round | train scenes/s, shipped | plain | val scenes/s, shipped | plain |")
+    print("|---|---|---|---|---|---|")
+    for name in names:
+        rates: dict[str, list[float]] = {"fast": [], "plain": [], "val_fast": [], "val_plain": []}
+        for r in range(args.rounds):
+            fast = measure(CONFIG_DIR / name, data, args.steps, args.val_batches)
+            with reference_implementations():
+                plain = measure(CONFIG_DIR / name, data, args.steps, args.val_batches)
+            rates["fast"].append(fast["scenes_per_s"])
+            rates["plain"].append(plain["scenes_per_s"])
+            rates["val_fast"].append(fast["val_scenes_per_s"])
+            rates["val_plain"].append(plain["val_scenes_per_s"])
+            print(
+                f"| {name} | {r + 1} | {fast['scenes_per_s']:.1f} | {plain['scenes_per_s']:.1f} | "
+                f"{fast['val_scenes_per_s']:.1f} | {plain['val_scenes_per_s']:.1f} |",
+                flush=True,
+            )
+        med = {k: statistics.median(v) for k, v in rates.items()}
+        print(
+            f"\n{name}: training {med['fast'] / med['plain']:.2f}x the plain implementations' scenes/s "
+            f"(medians {med['fast']:.1f} / {med['plain']:.1f}), validation {med['val_fast'] / med['val_plain']:.2f}x "
+            f"({med['val_fast']:.1f} / {med['val_plain']:.1f})"
         )
 
 

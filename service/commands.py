@@ -32,6 +32,11 @@ def serve(
     host: str | None = typer.Option(None, help="interface to listen on (WAGDAT_HOST, default 127.0.0.1)"),
     port: int | None = typer.Option(None, help="TCP port (WAGDAT_PORT, default 8000; 0: any free port)"),
     model_dir: Path | None = typer.Option(None, help="folder of *.pt checkpoints (WAGDAT_MODEL_DIR)"),
+    models: str | None = typer.Option(
+        None,
+        help="comma-separated checkpoint names to serve, e.g. wagdat,mm-mlp (WAGDAT_MODELS; default: every *.pt of "
+        "the folder; the builtin baselines are always served)",
+    ),
     workers: int | None = typer.Option(
         None, help="inference processes, each running forward passes for every connection (WAGDAT_WORKERS, default 1)"
     ),
@@ -45,7 +50,8 @@ def serve(
     from service.settings import Settings
 
     # Options become WAGDAT_* variables so that every worker process reads the same settings.
-    for name, value in (("HOST", host), ("PORT", port), ("MODEL_DIR", model_dir), ("WORKERS", workers)):
+    options = (("HOST", host), ("PORT", port), ("MODEL_DIR", model_dir), ("MODELS", models), ("WORKERS", workers))
+    for name, value in options:
         if value is not None:
             os.environ[f"WAGDAT_{name}"] = str(value)
     try:

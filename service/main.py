@@ -74,7 +74,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     try:
         if state.registry is None:
             registry = await loop.run_in_executor(
-                executor, load_registry, s.resolved_model_dir, s.model_dir is not None, s.default_model
+                executor, load_registry, s.resolved_model_dir, s.model_dir is not None, s.default_model, s.model_names
             )
             state.registry = registry
         if not use_pool:
@@ -125,6 +125,7 @@ def _process_settings(s: Settings, registry: ModelRegistry) -> ProcessSettings:
         model_dir=s.resolved_model_dir,
         must_exist=s.model_dir is not None,
         default_model=s.default_model,
+        models=s.model_names,
         torch_threads=s.torch_threads,
         retain_freed_memory=s.retain_freed_memory,
         versions={name: model.info.version for name, model in registry.models.items()},

@@ -47,6 +47,7 @@ class ProcessSettings:
     model_dir: Path
     must_exist: bool
     default_model: str
+    models: tuple[str, ...] | None
     torch_threads: int
     retain_freed_memory: bool
     versions: dict[str, str] | None = None  # the HTTP process's models: name -> version; a process loading others quits
@@ -71,7 +72,7 @@ def _serve_passes(conn: Connection, settings: ProcessSettings) -> None:
 
     try:
         init_inference_thread(settings.torch_threads, settings.retain_freed_memory)
-        registry = load_registry(settings.model_dir, settings.must_exist, settings.default_model)
+        registry = load_registry(settings.model_dir, settings.must_exist, settings.default_model, settings.models)
         found = {name: model.info.version for name, model in registry.models.items()}
         if settings.versions is not None and found != settings.versions:
             # A process started later (a replacement) reads the folder as it is then; answering with other

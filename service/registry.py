@@ -12,7 +12,7 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable, Sequence
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
@@ -183,8 +183,9 @@ def _served(name: str, predictor: Predictor, source: Path | None = None) -> Serv
     return ServedModel(name=name, predictor=predictor, context_maps=maps, patch_spec=spec, source=source)
 
 
-def load_checkpoints(model_dir: Path, must_exist: bool) -> dict[str, ServedModel]:
-    """Load every ``*.pt`` of ``model_dir`` (sorted by name); ``UserError`` names a bad file."""
+def load_checkpoints(model_dir: Path, must_exist: bool, only: Collection[str] | None = None) -> dict[str, ServedModel]:
+    """Load every ``*.pt`` of ``model_dir`` (sorted by name), or those whose names are in ``only``; ``UserError``
+    names a bad file."""
     from wagdat.checkpoint import load_predictor
 
     if not model_dir.is_dir():
@@ -194,6 +195,8 @@ def load_checkpoints(model_dir: Path, must_exist: bool) -> dict[str, ServedModel
         return {}
     models: dict[str, ServedModel] = {}
     for path in sorted(model_dir.glob("*.pt")):
+        if only is not None and path.stem not in only:
+            continue
         predictor = load_predictor(path)
         if not isinstance(predictor, Predictor):
             raise UserError(f"{path}: the checkpoint's model does not implement the Predictor interface")
@@ -233,9 +236,12 @@ def resolve_default(models: dict[str, ServedModel], preferred: str) -> str:
     return next(iter(models))
 
 
-def load_registry(model_dir: Path, must_exist: bool, default_model: str) -> ModelRegistry:
-    """Everything the service serves: checkpoints of ``model_dir`` and the builtin baselines."""
-    checkpoints = load_checkpoints(model_dir, must_exist)
+def load_registry(
+    model_dir: Path, must_exist: bool, default_model: str, only: Collection[str] | None = None
+) -> ModelRegistry:
+    """Everything the service serves: checkpoints of ``model_dir`` (those named in ``only``, when given) and the
+    builtin baselines. A name of ``only`` that is neither gives a ``UserError`` listing what there is."""
+    checkpoints = load_checkpoints(model_dir, must_exist, only)
     default_ckpt = resolve_default(checkpoints, default_model) if checkpoints else None
     setups: list[tuple[tuple[float, int, int, str], str | None]] = []
     if default_ckpt is not None:
@@ -249,4 +255,12 @@ def load_registry(model_dir: Path, must_exist: bool, default_model: str) -> Mode
     models = dict(checkpoints)
     for name, model in builtin_models(setups).items():
         models.setdefault(name, model)
+    unknown = [n for n in only or () if n not in models]
+    if unknown:
+        on_disk = sorted(p.stem for p in model_dir.glob("*.pt")) if model_dir.is_dir() else []
+        builtins = sorted(n for n, m in models.items() if m.source is None)
+        raise UserError(
+            f"WAGDAT_MODELS / --models: {', '.join(unknown)} neither a checkpoint of {model_dir} "
+            f"(it holds {', '.join(on_disk) or 'none'}) nor a builtin baseline ({', '.join(builtins)})"
+        )
     return ModelRegistry(models=models, default_model=resolve_default(models, default_model))

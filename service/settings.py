@@ -26,6 +26,10 @@ class Settings(BaseSettings):
     Attributes:
         model_dir: folder of ``*.pt`` checkpoints (``WAGDAT_MODEL_DIR``). ``None``: ``<repo>/models``, which may
             be absent (then only the builtin baselines are served); a folder named explicitly must exist.
+        models: comma-separated names of the folder's checkpoints to serve (``WAGDAT_MODELS``, file names without
+            ``.pt``; builtin baselines may be named too and are served in any case); ``None``: every checkpoint.
+            A service for vehicles alone skips the pedestrian models' loading and memory (in every inference
+            process); a name that is neither a checkpoint of the folder nor a builtin fails the start-up.
         default_model: the model a request without ``model`` gets (the vehicle model, ``wagdat``); when no such
             checkpoint is loaded, the first vehicle checkpoint, else the builtin ``cvm``.
         host, port: where ``wagdat serve`` listens.
@@ -59,6 +63,7 @@ class Settings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="WAGDAT_", frozen=True, extra="ignore")
 
     model_dir: Path | None = None
+    models: str | None = None
     default_model: str = "wagdat"
     host: str = "127.0.0.1"
     port: Annotated[int, Field(ge=0, le=65535)] = 8000
@@ -85,6 +90,21 @@ class Settings(BaseSettings):
     def _empty_token_is_none(cls, value: object) -> object:
         # compose files pass ``WAGDAT_API_TOKEN: ${WAGDAT_API_TOKEN:-}``: an empty value means "no auth".
         return None if value == "" else value
+
+    @field_validator("models", mode="after")
+    @classmethod
+    def _model_names(cls, value: str | None) -> str | None:
+        if value is None or value.strip() == "":
+            return None
+        names = [n.strip() for n in value.split(",")]
+        if any(not n for n in names):
+            raise ValueError(f"an empty name in {value!r} (names separated by single commas)")
+        return ",".join(names)
+
+    @property
+    def model_names(self) -> tuple[str, ...] | None:
+        """``models`` as a tuple of names (``None``: every checkpoint)."""
+        return None if self.models is None else tuple(self.models.split(","))
 
     @property
     def resolved_model_dir(self) -> Path:

@@ -21,7 +21,7 @@ def sigint_kept():
 def _start(tmp_path: Path, versions: dict[str, str] | None) -> tuple[str, object]:
     """Run an inference process's start-up here and return what it told the service."""
     ours, theirs = multiprocessing.Pipe()
-    settings = ProcessSettings(tmp_path, True, "cvm", 0, False, versions)
+    settings = ProcessSettings(tmp_path, True, "cvm", None, 0, False, versions)
     ours.send(None)  # read after start-up: stop
     _serve_passes(theirs, settings)
     return ours.recv()

@@ -85,7 +85,7 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     root = tmp_path_factory.mktemp("serve")
     (root / "models").mkdir()
     checkpoint = make_checkpoint(root / "models")
-    proc, url = start(root / "models", root / "server.log")
+    proc, url = start(root / "models", root / "server.log", "--models", "mm-mlp,cvm")  # the filter's CLI path
     try:
         wait_ready(proc, url, root / "server.log")
         yield Server(proc, url, root / "server.log", checkpoint)
@@ -250,3 +250,19 @@ def test_bad_model_dir_fails_start_up_with_one_line(tmp_path: Path, content: byt
     assert len(errors) == 1 and ("broken.pt" in errors[0] or "models" in errors[0]), log
     assert log.rstrip().splitlines()[-1] == errors[0], log  # the reason is that one line, nothing after it
     assert "Traceback" not in log, log
+
+
+def test_an_unknown_model_name_fails_start_up_with_one_line(tmp_path: Path) -> None:
+    (tmp_path / "models").mkdir()
+    make_checkpoint(tmp_path / "models")
+    proc, _ = start(tmp_path / "models", tmp_path / "server.log", "--models", "mm-mlp,wagdat")
+    try:
+        code = proc.wait(60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    log = (tmp_path / "server.log").read_text()
+    assert code == 2, log
+    last = log.rstrip().splitlines()[-1]
+    assert last.startswith("error: the service did not start: WAGDAT_MODELS / --models: wagdat neither a "), log
+    assert "(it holds mm-mlp)" in last and "Traceback" not in log, log
