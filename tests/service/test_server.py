@@ -232,20 +232,26 @@ def test_sigterm_drains_an_in_flight_request_then_exits_zero(tmp_path: Path) -> 
             proc.wait()
 
 
+def failed_start(model_dir: Path, log: Path, *extra: str) -> str:
+    """Start a server that must refuse to start: check it exits with 2 and return its log."""
+    proc, _ = start(model_dir, log, *extra)
+    try:
+        code = proc.wait(60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        raise
+    text = log.read_text()
+    assert code == 2, text
+    return text
+
+
 @pytest.mark.parametrize("content", [b"not a checkpoint", b"garbage\n", pickle.dumps(Path("x")), None])
 def test_bad_model_dir_fails_start_up_with_one_line(tmp_path: Path, content: bytes | None) -> None:
     model_dir = tmp_path / "models"
     if content is not None:
         model_dir.mkdir()
         (model_dir / "broken.pt").write_bytes(content)
-    proc, _ = start(model_dir, tmp_path / "server.log")
-    try:
-        code = proc.wait(60)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        raise
-    log = (tmp_path / "server.log").read_text()
-    assert code == 2, log
+    log = failed_start(model_dir, tmp_path / "server.log")
     errors = [line for line in log.splitlines() if line.startswith("error:")]
     assert len(errors) == 1 and ("broken.pt" in errors[0] or "models" in errors[0]), log
     assert log.rstrip().splitlines()[-1] == errors[0], log  # the reason is that one line, nothing after it
@@ -255,14 +261,7 @@ def test_bad_model_dir_fails_start_up_with_one_line(tmp_path: Path, content: byt
 def test_an_unknown_model_name_fails_start_up_with_one_line(tmp_path: Path) -> None:
     (tmp_path / "models").mkdir()
     make_checkpoint(tmp_path / "models")
-    proc, _ = start(tmp_path / "models", tmp_path / "server.log", "--models", "mm-mlp,wagdat")
-    try:
-        code = proc.wait(60)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        raise
-    log = (tmp_path / "server.log").read_text()
-    assert code == 2, log
+    log = failed_start(tmp_path / "models", tmp_path / "server.log", "--models", "mm-mlp,wagdat")
     last = log.rstrip().splitlines()[-1]
     assert last.startswith("error: the service did not start: WAGDAT_MODELS / --models: wagdat neither a "), log
     assert "(it holds mm-mlp)" in last and "Traceback" not in log, log
