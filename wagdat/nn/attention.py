@@ -20,6 +20,7 @@ from __future__ import annotations
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
+from torch.autograd.function import once_differentiable
 
 _MASKED = -1e30  # a finite "minus infinity": rows with no valid entry stay NaN-free
 
@@ -64,6 +65,7 @@ class _KernelAttention(torch.autograd.Function):
         return alpha
 
     @staticmethod
+    @once_differentiable  # no second derivatives: nothing here needs them
     def backward(ctx, grad_alpha: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor, None]:  # type: ignore[override]
         alpha, node_sq, edge_sq, lambdas, mus = ctx.saved_tensors
         g, h, n, _ = alpha.shape

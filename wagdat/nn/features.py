@@ -157,10 +157,10 @@ class ContextCNN(nn.Module):
 
     Run it once over all valid (agent, step) patches gathered into one tensor; padding never reaches it.
 
-    The trailing layers, whose inputs are a few cells wide (4 x 4 and 2 x 2 with the defaults), run as one dense
-    matrix product each (``conv_as_matrix_index``): the same linear map as the convolution, with the weights
-    gathered into the matrix on every call (so they train as conv weights and the state dict is unchanged), and
-    several times faster on the CPU than the convolution's backward pass on such small inputs.
+    The trailing layers, whose inputs are a few cells wide (layers 2-5 with the defaults: 8 x 8 cells and less),
+    run as one dense matrix product each (``conv_as_matrix_index``): the same linear map as the convolution, with
+    the weights gathered into the matrix on every call (so they train as conv weights and the state dict is
+    unchanged), and several times faster on the CPU than the convolution's backward pass on such small inputs.
 
     Shapes:
         input [M, 3, P, P] -> output [M, out_dim].
