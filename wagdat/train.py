@@ -124,6 +124,11 @@ class TrainSettings:
             per scene and epoch. Needs bucketing (``bucket_pool_batches > 0``).
         keep_epochs: also write every epoch's weights as ``epoch_NNN.pt`` beside ``last.pt`` (ingredients for
             ``wagdat checkpoint average`` over epochs; ~4 MB each for the vehicle model).
+        lr_schedule: ``"constant"`` (default: ``lr`` throughout) or ``"cosine_budget"``: the rate falls from ``lr``
+            to ``lr * lr_final_factor`` along a half cosine over the wall-clock budget (``max_train_minutes``, which
+            it needs; the time counted as the budget counts it, over every ``--resume``), so a run that the budget
+            ends finishes at a low rate instead of stopping mid-descent.
+        lr_final_factor: the rate at the end of the budget over ``lr`` (``cosine_budget`` only).
     """
 
     lr: float = 1e-3
@@ -148,6 +153,8 @@ class TrainSettings:
     select: Literal["min_ade", "ade_1"] = "min_ade"
     source_weights: dict[str, float] = field(default_factory=dict)
     keep_epochs: bool = False
+    lr_schedule: Literal["constant", "cosine_budget"] = "constant"
+    lr_final_factor: float = 0.05
 
     def __post_init__(self) -> None:
         weights = self.source_weights
@@ -163,6 +170,12 @@ class TrainSettings:
             if isinstance(prefixes, str) or not all(isinstance(p, str) and p for p in prefixes):
                 raise ValueError(f"{name}: must be a list of parameter-name prefixes, got {prefixes!r}")
             object.__setattr__(self, name, tuple(prefixes))
+        if self.lr_schedule not in ("constant", "cosine_budget"):
+            raise ValueError(f"lr_schedule: must be 'constant' or 'cosine_budget', got {self.lr_schedule!r}")
+        if self.lr_schedule == "cosine_budget" and not self.max_train_minutes > 0:
+            raise ValueError("lr_schedule: 'cosine_budget' needs max_train_minutes > 0 (the budget it decays over)")
+        if not 0.0 <= self.lr_final_factor <= 1.0:
+            raise ValueError(f"lr_final_factor: must be in [0, 1], got {self.lr_final_factor!r}")
         if self.select not in ("min_ade", "ade_1"):
             raise ValueError(f"select: must be 'min_ade' or 'ade_1', got {self.select!r}")
         positive = ("lr", "batch_size", "epochs", "val_k", "val_every", "threads")
@@ -790,6 +803,13 @@ def _trainable_parameters(model: nn.Module, prefixes: tuple[str, ...], where: st
     return [named[n] for n in sorted(chosen)]
 
 
+def budget_cosine_lr(lr: float, final_factor: float, fraction: float) -> float:
+    """The ``cosine_budget`` rate at ``fraction`` of the budget (clipped to [0, 1]): ``lr`` at 0,
+    ``lr * final_factor`` at 1, along a half cosine."""
+    f = min(max(fraction, 0.0), 1.0)
+    return lr * (final_factor + (1.0 - final_factor) * 0.5 * (1.0 + math.cos(math.pi * f)))
+
+
 def train(
     dataset_dir: str | os.PathLike,
     config: TrainConfig | None,
@@ -990,6 +1010,13 @@ def train(
             loss.backward()
             if settings.grad_clip > 0:
                 nn.utils.clip_grad_norm_(model.parameters(), settings.grad_clip)
+            if settings.lr_schedule == "cosine_budget":
+                # Every process must step at the same rate: the mean of their clocks.
+                elapsed = torch.tensor([time.perf_counter() - run_start + wall_before])
+                elapsed_s = float(_all_reduce_sum(elapsed.to(dev), dist).item()) / dist.world_size
+                rate = budget_cosine_lr(settings.lr, settings.lr_final_factor, elapsed_s / budget_s)
+                for group in optimizer.param_groups:
+                    group["lr"] = rate
             optimizer.step()
             running.add(_loss_terms_to_float(terms))
             trained_scenes += batch.batch_size * dist.world_size
@@ -1007,6 +1034,7 @@ def train(
             "epoch": epoch,
             "train": running.means(),
             "train_s": time.perf_counter() - epoch_start,
+            "lr": float(optimizer.param_groups[0]["lr"]),  # at the epoch's last step
         }
         last_epoch = epoch == settings.epochs or out_of_time
         improved = False
@@ -1021,9 +1049,10 @@ def train(
                 bad_epochs += 1
             if dist.is_main:
                 logger.info(
-                    "epoch %d: loss %.4g, val %s %.3f m, minFDE_%d %.3f m, ADE_1 %.3f m%s",
+                    "epoch %d: loss %.4g, lr %.3g, val %s %.3f m, minFDE_%d %.3f m, ADE_1 %.3f m%s",
                     epoch,
                     record["train"].get("loss", math.nan),
+                    record["lr"],
                     ade_key,
                     val[ade_key],
                     settings.val_k,

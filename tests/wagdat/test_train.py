@@ -29,7 +29,7 @@ from wagdat.errors import UserError
 from wagdat.layout import HEADING, XY, AgentKind
 from wagdat.predictor import PredictorInfo
 from wagdat.registry import register_model
-from wagdat.train import TrainConfig, TrainSettings, min_ade_fde_sums, train
+from wagdat.train import TrainConfig, TrainSettings, budget_cosine_lr, min_ade_fde_sums, train
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "wagdat" / "configs"
 
@@ -213,6 +213,9 @@ def test_config_round_trip_and_overrides(tmp_path: Path) -> None:
         ('[model]\nname = "x"\n[train]\nsource_weights = [1]\n', "source_weights must be dict"),
         ('[model]\nname = "x"\n[train]\nbucket_pool_batches = 0\nsource_weights = { a = 2 }\n', "needs bucket"),
         ('[model]\nname = "x"\n[data]\ncontext = "maybe"\n', "context"),
+        ('[model]\nname = "x"\n[train]\nlr_schedule = "cosine_budget"\n', "needs max_train_minutes > 0"),
+        ('[model]\nname = "x"\n[train]\nlr_schedule = "step"\n', "lr_schedule: must be"),
+        ('[model]\nname = "x"\n[train]\nlr_final_factor = 2.0\n', "lr_final_factor: must be in [0, 1]"),
         ("[train]\nlr = 0.1\n", "missing [model]"),
         ("[model]\nhidden = 3\n", "needs a 'name'"),
         ("[model\nname=", "not valid TOML"),
@@ -458,6 +461,26 @@ def test_early_stopping_and_time_budget(dataset: Path, tmp_path: Path) -> None:
     result = train(dataset, budget.replace_train(epochs=5), tmp_path / "b", device="cpu")
     assert result.stopped_because.startswith("time budget") and result.epochs_done == 1
     assert (tmp_path / "b" / "best.pt").is_file()
+
+
+def test_budget_cosine_lr_falls_from_lr_to_its_final_share() -> None:
+    assert budget_cosine_lr(1e-3, 0.05, 0.0) == pytest.approx(1e-3)
+    assert budget_cosine_lr(1e-3, 0.05, 0.5) == pytest.approx(1e-3 * (0.05 + 0.95 * 0.5))
+    assert budget_cosine_lr(1e-3, 0.05, 1.0) == pytest.approx(5e-5)
+    assert budget_cosine_lr(1e-3, 0.05, 3.0) == pytest.approx(5e-5)  # past the budget (the epoch's last steps)
+    rates = [budget_cosine_lr(1.0, 0.0, f / 10) for f in range(11)]
+    assert all(a > b for a, b in zip(rates, rates[1:], strict=False))
+
+
+def test_cosine_budget_run_ends_at_the_final_rate(dataset: Path, tmp_path: Path) -> None:
+    body = 'max_train_minutes = 1e-6\nlr = 0.05\nlr_schedule = "cosine_budget"\nlr_final_factor = 0.1'
+    config = TrainConfig.from_toml(write_config(tmp_path / "c.toml", train=body))
+    result = train(dataset, config, tmp_path / "run", device="cpu")
+    assert result.stopped_because.startswith("time budget")
+    state = torch.load(tmp_path / "run" / "train_state.pt", weights_only=True)
+    assert state["optimizer"]["param_groups"][0]["lr"] == pytest.approx(0.005)  # the budget was spent at once
+    history = json.loads((tmp_path / "run" / "history.json").read_text())["epochs"]
+    assert history[-1]["lr"] == pytest.approx(0.005)
 
 
 def test_context_pipeline_trains(dataset: Path, tmp_path: Path) -> None:
