@@ -39,7 +39,9 @@ CONFIG_DIR = Path(__file__).resolve().parents[1] / "wagdat" / "configs"
 DEFAULT = "vehicles.toml"
 
 
-def _autograd_kernel_attention(node_sq: Tensor, edge_sq: Tensor, lambdas: Tensor, mus: Tensor, allowed: Tensor):  # type: ignore[no-untyped-def]
+def _autograd_kernel_attention(
+    node_sq: Tensor, edge_sq: Tensor, lambdas: Tensor, mus: Tensor, allowed: Tensor
+) -> Tensor:
     """The attention coefficients as the model computed them before ``kernel_attention``: autograd throughout."""
     g, n, _ = node_sq.shape
     h = lambdas.shape[0]

@@ -957,7 +957,7 @@ def train(
         optimizer.load_state_dict(resume_state["optimizer"])
         # The config's learning rate wins over the stored one, so a resumed run can continue at a lower rate.
         for group in optimizer.param_groups:
-            if group["lr"] != settings.lr and dist.is_main:
+            if group["lr"] != settings.lr and dist.is_main and settings.lr_schedule == "constant":
                 logger.info("resumed optimizer: learning rate %g -> %g (config)", group["lr"], settings.lr)
             group["lr"] = settings.lr
         history = list(resume_state["history"])
