@@ -943,6 +943,9 @@ def train(
             # Variants leave some parameters unused on a step (the no-context embedding when every scene has a
             # map, the future encoder at test time): DDP must not wait for their gradients.
             find_unused_parameters=True,
+            # The model's buffers are constants built at construction (the Context CNN's dense-layer indices,
+            # 1.2 MB): broadcasting them from rank 0 before every forward pass would double the traffic.
+            broadcast_buffers=False,
         )
     optimizer = torch.optim.Adam(trained, lr=settings.lr, weight_decay=settings.weight_decay)
 
