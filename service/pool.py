@@ -173,7 +173,7 @@ class InferencePool:
         if self.size * threads > cores:
             logger.warning(
                 "%d inference processes x %d torch thread(s) on %d cores: the passes will contend for them "
-                "(set WAGDAT_TORCH_THREADS, or fewer --workers; each process also holds every model in memory)",
+                "(set WAGDAT_TORCH_THREADS, or fewer --workers; each process also holds every served model in memory)",
                 self.size,
                 threads,
                 cores,

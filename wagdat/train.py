@@ -1013,23 +1013,25 @@ def train(
             loss.backward()
             if settings.grad_clip > 0:
                 nn.utils.clip_grad_norm_(model.parameters(), settings.grad_clip)
-            if settings.lr_schedule == "cosine_budget":
-                # Every process must step at the same rate: the mean of their clocks.
-                elapsed = torch.tensor([time.perf_counter() - run_start + wall_before])
-                elapsed_s = float(_all_reduce_sum(elapsed.to(dev), dist).item()) / dist.world_size
-                rate = budget_cosine_lr(settings.lr, settings.lr_final_factor, elapsed_s / budget_s)
-                for group in optimizer.param_groups:
-                    group["lr"] = rate
+            if budget_s > 0:
+                # One reduction per step: whether any process is out of time (this step is its last), and the
+                # processes' mean clock, so that every process steps at the same scheduled rate.
+                spent = time.perf_counter() - run_start + wall_before
+                clock = torch.tensor([float(spent >= budget_s), spent], dtype=torch.float64)
+                clock = _all_reduce_sum(clock.to(dev), dist).cpu()
+                out_of_time = bool(clock[0] > 0)
+                if settings.lr_schedule == "cosine_budget":
+                    fraction = float(clock[1]) / dist.world_size / budget_s
+                    rate = budget_cosine_lr(settings.lr, settings.lr_final_factor, fraction)
+                    for group in optimizer.param_groups:
+                        group["lr"] = rate
             optimizer.step()
             running.add(_loss_terms_to_float(terms))
             trained_scenes += batch.batch_size * dist.world_size
             trained_agents += int(batch.agent_mask.sum()) * dist.world_size
             bar.set_postfix({k: f"{v:.3g}" for k, v in running.means().items()})
-            if budget_s > 0:
-                flag = torch.tensor([float(time.perf_counter() - run_start + wall_before >= budget_s)])
-                out_of_time = bool(_all_reduce_sum(flag.to(dev), dist).item() > 0)
-                if out_of_time:
-                    break
+            if out_of_time:
+                break
         bar.close()
         train_time_epoch = time.perf_counter() - epoch_start
         train_time += train_time_epoch
