@@ -173,6 +173,10 @@ class LatentConfig:
             trained on that trajectory's ADE (``loss.point_weight``; its input and the prior's mean detached). It
             stays a decoded trajectory, so the bicycle's feasibility holds for it. Train it alone on a trained
             model with ``[train] train_only = ["point_latent"]`` and ``select = "ade_1"``.
+        point_decoder: our addition, with ``point_latent``: the single sample has its own decoder, a copy of the
+            main one (its weights copied from the main decoder when a run starts from a checkpoint without it),
+            fed the history encoding detached, so the single sample's training reaches neither the encoder nor the
+            K samples' decoder. Train it with the offset: ``train_only = ["point_latent", "point_decoder"]``.
         mmd_kernel: ``"rbf"`` or ``"imq"`` (inverse multiquadric, as in Wasserstein auto-encoders).
         mmd_bandwidth: kernel scale ``sigma^2`` per latent dimension (the kernel uses ``2 * dim * sigma^2``).
         sample_select: how ``predict`` turns prior draws into its K samples (inference only; training is the
@@ -215,6 +219,7 @@ class LatentConfig:
     prior_modes: int = 20
     point_head: bool = False
     point_latent: bool = False
+    point_decoder: bool = False
     mmd_kernel: Literal["rbf", "imq"] = "imq"
     mmd_bandwidth: float = 1.0
     sample_select: SampleSelect = "iid"
@@ -236,6 +241,10 @@ class LatentConfig:
             raise ValueError(f"latent.point_latent must be true or false, got {self.point_latent!r}")
         if self.point_latent and (self.point_head or self.prior == "standard"):
             raise ValueError("latent.point_latent needs a conditional prior and excludes latent.point_head")
+        if not isinstance(self.point_decoder, bool):
+            raise ValueError(f"latent.point_decoder must be true or false, got {self.point_decoder!r}")
+        if self.point_decoder and not self.point_latent:
+            raise ValueError("latent.point_decoder needs latent.point_latent")
         _choice("latent.mmd_kernel", self.mmd_kernel, ("rbf", "imq"))
         _positive("latent.mmd_bandwidth", self.mmd_bandwidth)
         _choice("latent.sample_select", self.sample_select, SAMPLE_SELECTS)

@@ -20,6 +20,7 @@ of the bicycle estimated from the last observed yaw rate.
 
 from __future__ import annotations
 
+import copy
 import logging
 import math
 from typing import Any
@@ -190,8 +191,20 @@ class SocialWaGDAT(nn.Module):
             last = [m for m in self.point_latent.modules() if isinstance(m, nn.Linear)][-1]
             nn.init.zeros_(last.weight)
             nn.init.zeros_(last.bias)
+        # latent.point_decoder: the single sample's own decoder, a copy (no new random draws: the parts above keep
+        # their initial weights with or without it).
+        self.point_decoder: nn.Module | None = copy.deepcopy(self.decoder) if lat.point_decoder else None
 
     # ------------------------------------------------------------------ TrainableModel
+    def warm_start_copies(self, loaded: set[str]) -> list[str]:
+        """After a warm start that set the state-dict keys ``loaded`` (loaded, or kept fresh on purpose): a
+        ``point_decoder`` the checkpoint lacked starts as a copy of the loaded main decoder. Returns the keys so
+        filled."""
+        if self.point_decoder is None or any(k.startswith("point_decoder.") for k in loaded):
+            return []
+        self.point_decoder.load_state_dict(self.decoder.state_dict())
+        return [f"point_decoder.{k}" for k in self.point_decoder.state_dict()]
+
     @classmethod
     def from_config(cls, config: dict[str, Any], extra: dict[str, Any]) -> SocialWaGDAT:
         """Build from the ``[model]`` config section and the data's facts.
@@ -285,13 +298,21 @@ class SocialWaGDAT(nn.Module):
 
     # ------------------------------------------------------------------ decoding
     def _decode(
-        self, v_h: Tensor, z: Tensor, speed0: Tensor, delta0: Tensor, axles: tuple[Tensor, Tensor], steps: int
+        self,
+        v_h: Tensor,
+        z: Tensor,
+        speed0: Tensor,
+        delta0: Tensor,
+        axles: tuple[Tensor, Tensor],
+        steps: int,
+        decoder: nn.Module | None = None,
     ) -> Tensor:
         """Decode in the agents' t0 frames.
 
         Args:
             v_h: [M, D] history encodings; z: [M, K, Z]; speed0, delta0: [M]; axles: (l_f, l_r), [M] each.
             steps: T_f.
+            decoder: the module to decode with (default ``self.decoder``; the single sample's ``point_decoder``).
 
         Returns:
             [M, K, T_f, 3] poses in each agent's t0 frame.
@@ -299,13 +320,14 @@ class SocialWaGDAT(nn.Module):
         m, k, _ = z.shape
         x = torch.cat([v_h[:, None].expand(-1, k, -1), z], dim=-1).reshape(m * k, -1)  # [M*K, D+Z]
         rep = lambda t: t[:, None].expand(-1, k).reshape(m * k)  # noqa: E731 - [M] -> [M*K]
+        decoder = self.decoder if decoder is None else decoder
         with torch.profiler.record_function("decoder"):
-            if isinstance(self.decoder, BicycleDecoder):
+            if isinstance(decoder, BicycleDecoder):
                 zeros = speed0.new_zeros(m * k)
                 initial = BicycleState(x=zeros, y=zeros, psi=zeros, v=rep(speed0), delta=rep(delta0))
-                poses, _, _ = self.decoder(x, initial, rep(axles[0]), rep(axles[1]), steps, self.dt)
+                poses, _, _ = decoder(x, initial, rep(axles[0]), rep(axles[1]), steps, self.dt)
             else:
-                poses = self.decoder(x, rep(speed0), steps, self.dt)
+                poses = decoder(x, rep(speed0), steps, self.dt)
         return poses.view(m, k, steps, POSE_DIM)
 
     def _agent_dynamics(
@@ -407,6 +429,11 @@ class SocialWaGDAT(nn.Module):
             comp = order[:, rank if mode == "sample" else torch.zeros_like(rank)]  # [M, S]
             index = comp[..., None].expand(m, draws, zdim)
             mean, logvar = means.gather(1, index), logvars.gather(1, index)  # [M, S, Z]
+            if mode == "mean" and self.point_decoder is not None:  # one decode, repeated for every sample
+                assert self.point_latent is not None
+                z = mean[:, :1] + self.point_latent(v_h)[:, None]
+                local = self._decode(v_h, z, speed0, delta0, axles, steps, self.point_decoder)
+                return self._to_world(out, agent, local.expand(-1, num_samples, -1, -1), origin, yaw)
             if mode == "mean":
                 z = mean if self.point_latent is None else mean + self.point_latent(v_h)[:, None]
             else:
@@ -575,13 +602,19 @@ class SocialWaGDAT(nn.Module):
                 noise = torch.randn(m, k, zdim, dtype=means_p.dtype, device=means_p.device)
             z = torch.cat([z, reparameterize(means_p[:, comp], logvars_p[:, comp], noise)], dim=1)  # [M, 1+K, Z]
 
+        z_point = None
         if self.point_latent is not None:  # the single sample: the likeliest mode's mean plus the learned offset
             top = logits_p.argmax(-1)[:, None, None].expand(m, 1, zdim)
             z_point = means_p.gather(1, top).detach() + self.point_latent(v_h.detach())[:, None]  # [M, 1, Z]
-            z = torch.cat([z, z_point], dim=1)
+            if self.point_decoder is None:
+                z = torch.cat([z, z_point], dim=1)
         ph = batch.history.new_zeros(())  # placeholder so every key exists
         speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
-        local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, 1(+K), T_f, 3]
+        local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, 1(+K)(+1), T_f, 3]
+        if self.point_decoder is not None:  # its own decoder, fed the history detached: [M, 1, T_f, 3] appended
+            assert z_point is not None
+            point_local = self._decode(v_h.detach(), z_point, speed0, delta0, axles, steps, self.point_decoder)
+            local = torch.cat([local, point_local], dim=1)
         target = rotate(future[..., XY][sel] - origin[sel][:, None], -yaw[sel][:, None])  # [M, T_f, 2]
         m_f = fmask[sel].to(target.dtype)  # [M, T_f]
         sq = ((local[..., :2] - target[:, None]) ** 2).sum(-1)  # [M, 1(+K), T_f]

@@ -764,7 +764,9 @@ def _warm_start(
     where: str = "config",
 ) -> None:
     """Copy the parameters of ``payload`` whose names and shapes match ``model``'s, but those under a ``fresh``
-    prefix (``[train] init_fresh``, each of which must name a parameter of the model); log the ones left fresh."""
+    prefix (``[train] init_fresh``, each of which must name a parameter of the model); then let the model copy
+    loaded parts into the parts the checkpoint lacks (its ``warm_start_copies``, when it has one); log the ones
+    left fresh."""
     if payload["predictor"] != name:
         raise UserError(f"{source}: holds a {payload['predictor']!r} model, config asks for {name!r}")
     own = model.state_dict()
@@ -779,9 +781,15 @@ def _warm_start(
     if not shared:
         raise UserError(f"{source}: shares no parameter (name and shape) with the configured model")
     model.load_state_dict(shared, strict=False)
+    warm_copies = getattr(model, "warm_start_copies", None)  # parts that start as copies of loaded ones
+    kept_fresh = {k for k in own if _has_prefix(k, fresh)}  # init_fresh: not to be filled either
+    copies = warm_copies(set(shared) | kept_fresh) if callable(warm_copies) else []
     if log:
-        fresh = sorted(k for k in own if k not in shared)
-        logger.info("initialised from %s: %d tensors copied, %d fresh %s", source, len(shared), len(fresh), fresh)
+        fresh = sorted(k for k in own if k not in shared and k not in copies)
+        logger.info(
+            "initialised from %s: %d tensors copied, %d filled from the model's own loaded parts, %d fresh %s",
+            source, len(shared), len(copies), len(fresh), fresh,
+        )  # fmt: skip
 
 
 def _trainable_parameters(model: nn.Module, prefixes: tuple[str, ...], where: str, log: bool) -> list[nn.Parameter]:

@@ -20,6 +20,7 @@ from wagdat.nn.features import rotate
 from wagdat.nn.synthetic import synthetic_batch
 from wagdat.predictor import Predictor
 from wagdat.registry import TrainableModel, model_class
+from wagdat.train import _warm_start
 
 EXTRA = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
 VARIANTS = ["T+C+K", "T", "T+C", "T+C-noatt", "T+C+K-noatt"]
@@ -780,6 +781,48 @@ def test_point_latent_starts_at_the_prior_mean_and_trains_alone() -> None:
     torch.testing.assert_close(_seeded(model, batch), _seeded(ref, batch))  # the samples stay as they were
     with pytest.raises(UserError, match="point_latent"):
         SocialWaGDAT.from_config({"latent": {"point_latent": True, "prior": "standard"}}, EXTRA)
+
+
+def test_point_decoder_starts_as_the_decoder_and_trains_only_the_single_sample(tmp_path) -> None:
+    ref = _model(latent={"point_latent": True})
+    model = _model(latent={"point_latent": True, "point_decoder": True})
+    batch = _batch()
+    # a warm start from a checkpoint without it copies the main decoder into it (train._warm_start's hook)
+    _warm_start(model, {"predictor": "wagdat", "state_dict": ref.state_dict()}, "ref.pt", "wagdat", False)
+    torch.testing.assert_close(model.point_decoder.state_dict(), model.decoder.state_dict())
+    torch.testing.assert_close(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
+    assert model.warm_start_copies({"point_decoder.core.head.weight"}) == []  # a checkpoint that has it keeps it
+    fresh = _model(latent={"point_latent": True, "point_decoder": True})
+    before = {k: v.clone() for k, v in fresh.point_decoder.state_dict().items()}
+    payload = {"predictor": "wagdat", "state_dict": ref.state_dict()}
+    _warm_start(fresh, payload, "ref.pt", "wagdat", False, ("point_decoder",))  # [train] init_fresh: not filled
+    torch.testing.assert_close(fresh.point_decoder.state_dict(), before)
+    model.train()
+    model.zero_grad()
+    model.training_loss(batch)["point"].backward()  # everything trainable: the point term reaches its own parts
+    reached = {n.split(".")[0] for n, p in model.named_parameters() if p.grad is not None and bool(p.grad.any())}
+    assert reached == {"point_latent", "point_decoder"}
+    variety = []
+    for m in (model, ref.train()):
+        torch.manual_seed(5)  # the same posterior and variety draws
+        variety.append(m.training_loss(batch)["variety"])
+    torch.testing.assert_close(variety[0], variety[1])  # the K samples' loss as without it
+    ref.eval()
+    opt = torch.optim.Adam([*model.point_latent.parameters(), *model.point_decoder.parameters()], lr=1e-2)
+    first = float(model.training_loss(batch)["point"].detach())
+    for _ in range(20):
+        opt.zero_grad()
+        model.training_loss(batch)["point"].backward()
+        opt.step()
+    assert float(model.training_loss(batch)["point"].detach()) < first
+    model.eval()
+    assert not torch.equal(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
+    torch.testing.assert_close(_seeded(model, batch), _seeded(ref, batch))  # the K samples stay as they were
+    save_model(tmp_path / "p.pt", "wagdat", model)  # a checkpoint keeps it (weights_only load)
+    loaded = load_predictor(tmp_path / "p.pt")
+    torch.testing.assert_close(loaded.predict(batch, 2, mode="mean"), model.predict(batch, 2, mode="mean"))
+    with pytest.raises(UserError, match="point_decoder needs latent.point_latent"):
+        SocialWaGDAT.from_config({"latent": {"point_decoder": True}}, EXTRA)
 
 
 def test_variety_noise_sobol_draws_the_training_samples_as_inference_does() -> None:
