@@ -5,8 +5,9 @@ continued ``--replicas`` times for ``--horizon`` seconds, twice over (two sets o
 states, scored on the same agents: those in the network over the whole horizon in every copy):
 
 - ``noise``: the copies differ only in the driving noise drawn after t0 (the Krauss ``sigma``; routes, desired
-  speeds and types are part of the state). Nothing a predictor does can go below this oracle's figures, since a
-  predictor knows less.
+  speeds and types are part of the state). No predictor, knowing less, beats this oracle's K = 1 on average (up to
+  the leave-one-out mean's few per cent above the true mean's error); its best-of-K, K independent true futures,
+  is a reference only (a spread-out design of K samples can do better than independent draws).
 - ``route``: each copy also re-draws every vehicle's route among those its lane can follow (a vehicle on a
   junction, or too near it to stop at its comfortable deceleration, keeps its own), so this oracle knows
   everything but the driving noise and where each vehicle goes beyond what its lane tells. Not a bound: a history
@@ -53,7 +54,13 @@ def main() -> None:
     rows: dict[str, dict[str, dict[str, float]]] = {}
     for name in resolve_names(args.scenario):
         times = [DEFAULT_WARMUP_S + i * args.every for i in range(args.snapshots)]
-        spec = SimulationSpec(scenario=name, seed=args.seed, demand_s=times[-1] + args.horizon + 60.0)
+        # no SUMO warnings: a re-routed vehicle may brake hard for its new way, which the figures already count
+        spec = SimulationSpec(
+            scenario=name,
+            seed=args.seed,
+            demand_s=times[-1] + args.horizon + 60.0,
+            extra_args=("--no-warnings", "true"),
+        )
         start = time.perf_counter()
         snaps = replicate_futures(
             spec, times, args.replicas, route_replicas=args.replicas, horizon_s=args.horizon, dt=args.dt,

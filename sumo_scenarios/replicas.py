@@ -32,7 +32,6 @@ from tqdm import tqdm
 
 from sumo_scenarios.convert import sumo_to_model
 from sumo_scenarios.recorder import (
-    DEFAULT_STEP_LENGTH,
     LiveReader,
     SimulationSpec,
     _libsumo,
@@ -268,4 +267,4 @@ def _scores(
     return {key: np.concatenate(values) for key, values in out.items()}
 
 
-__all__ = ["DEFAULT_STEP_LENGTH", "Snapshot", "floor_metrics", "replicate_futures"]
+__all__ = ["Snapshot", "floor_metrics", "replicate_futures"]

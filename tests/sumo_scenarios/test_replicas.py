@@ -15,7 +15,7 @@ def _spec(name: str = "intersection") -> SimulationSpec:
 
 
 @pytest.mark.sumo
-def test_replicas_differ_by_the_driving_noise_alone() -> None:
+def test_replicas_share_the_state_and_differ_by_the_driving_noise() -> None:
     times = [100.0, 105.0]
     first = replicate_futures(_spec(), times, 3, route_replicas=2, horizon_s=2.0)
     again = replicate_futures(_spec(), times, 3, route_replicas=2, horizon_s=2.0)
