@@ -49,9 +49,9 @@ class BatcherClosed(Exception):
 
 
 SceneResults = list[dict[str, Any]]
-# (model, scenes, K, horizon steps, seeds per request, sample_select) -> results: one merged forward pass.
+# (model, scenes, K, horizon steps, seeds per request, sample_select, mode) -> results: one merged forward pass.
 PredictFn = Callable[
-    [ServedModel, list[SceneInput], int, int, Sequence[tuple[int | None, int]], str | None], SceneResults
+    [ServedModel, list[SceneInput], int, int, Sequence[tuple[int | None, int]], str | None, str], SceneResults
 ]
 
 
@@ -62,9 +62,10 @@ def predict_in_thread(
     horizon_steps: int,
     seeds: Sequence[tuple[int | None, int]],
     sample_select: str | None,
+    mode: str,
 ) -> SceneResults:
     """The default ``PredictFn``: the model's own ``predict_scenes``, in the calling (inference) thread."""
-    return model.predict_scenes(scenes, num_samples, horizon_steps, seeds, sample_select)
+    return model.predict_scenes(scenes, num_samples, horizon_steps, seeds, sample_select, mode)
 
 
 @dataclass
@@ -75,11 +76,12 @@ class _Job:
     horizon_steps: int
     seed: int | None
     sample_select: str | None
+    mode: str
     future: asyncio.Future[SceneResults]
 
     @property
-    def key(self) -> tuple[str, int, int, str | None]:
-        return (self.model.name, self.num_samples, self.horizon_steps, self.sample_select)
+    def key(self) -> tuple[str, int, int, str | None, str]:
+        return (self.model.name, self.num_samples, self.horizon_steps, self.sample_select, self.mode)
 
 
 class DynamicBatcher:
@@ -148,15 +150,16 @@ class DynamicBatcher:
         horizon_steps: int,
         seed: int | None,
         sample_select: str | None = None,
+        mode: str = "sample",
     ) -> SceneResults:
-        """Queue a prediction and wait for its result (one dict per scene, in order); ``sample_select`` as
-        ``ServedModel.predict_scenes`` takes it (jobs merge only with the same one)."""
+        """Queue a prediction and wait for its result (one dict per scene, in order); ``sample_select`` and
+        ``mode`` as ``ServedModel.predict_scenes`` takes them (jobs merge only with the same ones)."""
         if self._closed or self._task is None:
             raise BatcherClosed("the service is shutting down")
         if len(self._pending) >= self._max_queue:
             raise QueueFull(f"{len(self._pending)} requests are waiting for the model")
         future: asyncio.Future[SceneResults] = asyncio.get_running_loop().create_future()
-        self._pending.append(_Job(model, scenes, num_samples, horizon_steps, seed, sample_select, future))
+        self._pending.append(_Job(model, scenes, num_samples, horizon_steps, seed, sample_select, mode, future))
         self._idle.clear()
         self._metrics.queue_depth.set(len(self._pending))
         self._wakeup.set()
@@ -247,7 +250,7 @@ class DynamicBatcher:
         try:
             seeds = [(job.seed, len(job.scenes)) for job in group]
             merged = self._predict(
-                first.model, scenes, first.num_samples, first.horizon_steps, seeds, first.sample_select
+                first.model, scenes, first.num_samples, first.horizon_steps, seeds, first.sample_select, first.mode
             )
         except Exception as exc:
             if len(group) == 1:

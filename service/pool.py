@@ -97,9 +97,10 @@ def _serve_passes(conn: Connection, settings: ProcessSettings) -> None:
             return  # the HTTP process is gone
         if job is None:
             return
-        name, scenes, num_samples, horizon_steps, seeds, sample_select = job
+        name, scenes, num_samples, horizon_steps, seeds, sample_select, mode = job
         try:
-            out = registry.models[name].predict_scenes(scenes, num_samples, horizon_steps, seeds, sample_select)
+            model = registry.models[name]
+            out = model.predict_scenes(scenes, num_samples, horizon_steps, seeds, sample_select, mode)
             conn.send(("ok", out))
         except Exception as exc:
             try:
@@ -199,6 +200,7 @@ class InferencePool:
         horizon_steps: int,
         seeds: Sequence[tuple[int | None, int]] | None,
         sample_select: str | None,
+        mode: str = "sample",
     ) -> list[dict[str, Any]]:
         """``ServedModel.predict_scenes`` of model ``name`` in a free inference process (waits for one)."""
         try:
@@ -206,7 +208,7 @@ class InferencePool:
         except queue.Empty:
             raise InferenceProcessDied("no inference process is running") from None
         try:
-            proc.conn.send((name, scenes, num_samples, horizon_steps, seeds, sample_select))
+            proc.conn.send((name, scenes, num_samples, horizon_steps, seeds, sample_select, mode))
             status, payload = proc.conn.recv()
         except (EOFError, OSError) as exc:
             code = proc.process.exitcode

@@ -86,6 +86,7 @@ class ServedModel:
         horizon_steps: int,
         seeds: Sequence[tuple[int | None, int]] | None = None,
         sample_select: str | None = None,
+        mode: str = "sample",
     ) -> list[dict[str, Any]]:
         """Run the predictor on request scenes (blocking: call it from the inference thread).
 
@@ -97,6 +98,8 @@ class ServedModel:
                 draw from torch's global generator (``None``: no request is seeded).
             sample_select: overrides the predictor's ``sample_select`` (``None``: its own; only for a model
                 whose ``sample_select`` is not ``None``).
+            mode: the predictor's ``mode``: ``"sample"`` (K samples) or ``"mean"`` (its single best guess, the
+                K = 1 prediction of ``wagdat evaluate``, repeated K times).
 
         Returns:
             One ``ScenePrediction``-shaped dict per scene, in order.
@@ -114,7 +117,7 @@ class ServedModel:
             for seed, n in seeds:
                 per_scene.extend([torch.Generator().manual_seed(seed) if seed is not None else None] * n)
             generator = per_scene
-        options: dict[str, Any] = {}
+        options: dict[str, Any] = {"mode": mode}
         if sample_select is not None:
             if self.sample_select is None:
                 raise ValueError(f"model {self.name!r} has no sample selection to override")

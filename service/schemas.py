@@ -128,6 +128,16 @@ class PredictRequest(BaseModel):
             "others: best-of-K error of the model's own distribution); absent: the model's own setting"
         ),
     )
+    mode: Literal["sample", "mean"] = Field(
+        "sample",
+        description=(
+            "'sample': K samples of the model's distribution; 'mean': the model's single best guess in each of the "
+            "K places (the K = 1 prediction of `wagdat evaluate`: for Social-WaGDAT the prior's mean plus its "
+            "learned offset, through the single sample's own decoder where it has one; the deterministic baselines' "
+            "one trajectory; MM-MLP's likeliest mode), the same with or without a seed: ask num_samples 1 for it "
+            "alone"
+        ),
+    )
     samples_encoding: Literal["list", "base64"] = Field(
         "list",
         description=(
@@ -169,6 +179,7 @@ PREDICT_RESPONSE_EXAMPLE: JsonDict = {
     "horizon_steps": 2,
     "num_samples": 1,
     "sample_select": "iid",
+    "mode": "sample",
     "scenes": [
         {
             "scene_id": "roundabout-t120",
@@ -192,6 +203,7 @@ class PredictResponse(BaseModel):
     sample_select: SampleSelect | None = Field(
         None, description="how the samples were picked; null for a model without the choice"
     )
+    mode: Literal["sample", "mean"] = Field("sample", description="the request's mode")
     scenes: list[ScenePrediction]
 
 

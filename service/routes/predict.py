@@ -89,7 +89,9 @@ async def predict(body: PredictRequest, state: StateDep) -> Response:
     num_samples = _num_samples(body, state)
     retry = {"Retry-After": str(state.settings.retry_after_s)}
     try:
-        scenes = await batcher.submit(model, body.scenes, num_samples, horizon, body.seed, body.sample_select)
+        scenes = await batcher.submit(
+            model, body.scenes, num_samples, horizon, body.seed, body.sample_select, body.mode
+        )
     except QueueFull as exc:
         state.metrics.rejected.labels(reason="queue_full").inc()
         raise ApiError(503, [], f"the service is at capacity ({exc}): retry later", "queue_full", retry) from None
@@ -113,6 +115,7 @@ async def predict(body: PredictRequest, state: StateDep) -> Response:
         "horizon_steps": horizon,
         "num_samples": num_samples,
         "sample_select": body.sample_select or model.sample_select,
+        "mode": body.mode,
         "scenes": scenes,
     }
     # Serialised here rather than through the response model: the samples are finite float64 arrays (checked in

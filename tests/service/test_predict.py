@@ -156,6 +156,43 @@ async def test_a_request_picks_the_sample_selection_of_a_model_that_offers_it(se
     np.testing.assert_allclose(np.array([a["samples"] for a in plain["scenes"][0]["agents"]]), samples["iid"])
 
 
+async def test_mode_mean_answers_the_single_best_guess(settings: Settings) -> None:
+    from wagdat.model import SocialWaGDAT
+
+    torch.manual_seed(0)
+    extra = {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}
+    latent = {"point_latent": True, "point_decoder": True}
+    model = SocialWaGDAT.from_config({"variant": "T+C+K", "latent": latent}, extra).eval()
+    for head in (model.decoder.core.head, model.point_decoder.core.head):  # trained-like, and not equal
+        torch.nn.init.normal_(head.weight, std=0.1)
+    scene = [[agent("a", STRAIGHT), agent("b", [[5.0, 3.0], [5.0, 2.0], [5.0, 1.0]])]]
+    async with client_for(settings, make_registry(model)) as c:
+
+        async def ask(**kw: Any) -> tuple[dict[str, Any], np.ndarray]:
+            r = await c.post("/predict", json=body(scene, num_samples=3, **kw))
+            assert r.status_code == 200, r.text
+            out = r.json()
+            return out, np.array([a["samples"] for a in out["scenes"][0]["agents"]])  # [N, K, T, 3]
+
+        mean, one = await ask(mode="mean", seed=1)
+        _, other = await ask(mode="mean", seed=2)
+        sampled, samples = await ask(seed=1)
+        r = await c.post("/predict", json=body(scene, mode="median"))
+        assert r.status_code == 422 and "mode" in r.text
+    assert (mean["mode"], sampled["mode"]) == ("mean", "sample")
+    np.testing.assert_array_equal(one, other)  # deterministic: the seed does not matter
+    np.testing.assert_array_equal(one, np.repeat(one[:, :1], 3, axis=1))  # the one guess in each of the K places
+    assert not np.allclose(one[:, 0], samples[:, 0])
+    # what the model's own predict(mode="mean") gives, through the point decoder
+    from service.convert import scenes_to_batch
+    from service.schemas import SceneInput
+
+    served = make_registry(model).models["wagdat"]
+    converted = scenes_to_batch([SceneInput.model_validate(body(scene)["scenes"][0])], served.info, {}, None)
+    direct = model.predict(converted.batch, 1, mode="mean")[0, :2, 0].numpy()  # [N, T, 3]
+    np.testing.assert_allclose(one[:, 0], direct, atol=1e-5)
+
+
 def _nan_body() -> bytes:
     return json.dumps(body([[agent("a", [[0.0, math.nan], [1.0, 0.0]])]])).encode()  # json.dumps writes NaN
 
