@@ -18,12 +18,9 @@ import argparse
 import time
 from pathlib import Path
 
-import torch
 from validation_scenes import add_scene_arguments, agents_with_future, open_scenes
 
-from wagdat import metrics
 from wagdat.checkpoint import load_predictor
-from wagdat.evaluate import _metric_inputs
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -43,13 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         count = agents_with_future(batches)
         cells = []
         for model in models:
-            total = torch.zeros(2, dtype=torch.float64)
-            for batch in batches:
-                single = model.predict(batch.without_future(), 1, mode="mean")  # [B, N, 1, T, 3]
-                x = _metric_inputs(batch, single, scenes.data.dt, scenes.data.kind)
-                d = metrics.min_ade_fde(x.samples, x.truth, x.mask)
-                valid = batch.agent_mask.bool() & x.mask.any(-1)
-                total += torch.stack([d.min_ade[valid].sum(), d.min_fde[valid].sum()]).double()
+            total = scenes.min_ade_fde_sums(batches, 1, None, model=model, mode="mean")
             cells.append(f"{total[0] / count:.4f} / {total[1] / count:.4f}")
         print(f"| {net} | {count} | " + " | ".join(cells) + f" |   ({time.perf_counter() - start:.0f} s)", flush=True)
     return 0

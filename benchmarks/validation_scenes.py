@@ -49,11 +49,20 @@ class Scenes:
             loader = torch.utils.data.DataLoader(make_torch_dataset(subset), batch_size=batch_size, collate_fn=list)
             yield net, [self.collate(items) for items in loader]
 
-    def min_ade_fde_sums(self, batches: list[SceneBatch], k: int, generator: torch.Generator) -> torch.Tensor:
-        """Sums of minADE_k and minFDE_k at the full horizon over the agents with a future (float64 ``[2]``)."""
+    def min_ade_fde_sums(
+        self,
+        batches: list[SceneBatch],
+        k: int,
+        generator: torch.Generator | None,
+        model: Any = None,
+        mode: str = "sample",
+    ) -> torch.Tensor:
+        """Sums of minADE_k and minFDE_k at the full horizon over the agents with a future (float64 ``[2]``), of
+        ``model`` (default: the checkpoint's) predicting in ``mode``."""
+        model = self.model if model is None else model
         total = torch.zeros(2, dtype=torch.float64)
         for batch in batches:
-            samples = self.model.predict(batch.without_future(), k, generator=generator)  # [B, N, K, T, 3]
+            samples = model.predict(batch.without_future(), k, generator=generator, mode=mode)  # [B, N, K, T, 3]
             x = _metric_inputs(batch, samples, self.data.dt, self.data.kind)
             d = metrics.min_ade_fde(x.samples, x.truth, x.mask)
             valid = batch.agent_mask.bool() & x.mask.any(-1)

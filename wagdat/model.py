@@ -419,44 +419,41 @@ class SocialWaGDAT(nn.Module):
             if mode == "mean" and self.point_head is not None:
                 local = self._point_prediction(v_h, means, speed0, delta0, axles, steps).expand(-1, num_samples, -1, -1)
                 return self._to_world(out, agent, local, origin, yaw)
-            # latent.sample_select = "kmeans" or "kmedoids": draw S candidates, keep K representatives (below).
-            draws = num_samples if mode == "mean" else self.candidate_count(num_samples, sample_select)
-            # Sample s draws from the s-th most likely mode (cycling when S > C); "mean" takes the likeliest
-            # mode's mean for every sample (latent.point_head: its average of the modes, above). With one
-            # component this is plain sampling from the Gaussian prior.
-            order = torch.argsort(logits, dim=-1, descending=True, stable=True)  # [M, C]
-            rank = torch.arange(draws, device=means.device) % c
-            comp = order[:, rank if mode == "sample" else torch.zeros_like(rank)]  # [M, S]
-            index = comp[..., None].expand(m, draws, zdim)
-            mean, logvar = means.gather(1, index), logvars.gather(1, index)  # [M, S, Z]
-            if mode == "mean" and self.point_decoder is not None:  # one decode, repeated for every sample
-                assert self.point_latent is not None
-                z = mean[:, :1] + self.point_latent(v_h)[:, None]
+            order = torch.argsort(logits, dim=-1, descending=True, stable=True)  # [M, C]: modes by weight
+            if mode == "mean":  # the likeliest mode's mean (plus the point latent), one deterministic decode through
+                # latent.point_decoder where there is one, the same for every sample
+                z = means.gather(1, order[:, :1, None].expand(m, 1, zdim))  # [M, 1, Z]
+                if self.point_latent is not None:
+                    z = z + self.point_latent(v_h)[:, None]
                 local = self._decode(v_h, z, speed0, delta0, axles, steps, self.point_decoder)
                 return self._to_world(out, agent, local.expand(-1, num_samples, -1, -1), origin, yaw)
-            if mode == "mean":
-                z = mean if self.point_latent is None else mean + self.point_latent(v_h)[:, None]
-            else:
-                per_scene = scene_generators(generator, b)
-                sobol = self.config.latent.sample_noise in ("sobol", "quantile")
-                single = generator if isinstance(generator, torch.Generator) else None  # when per_scene is None
-                if per_scene is None and not sobol:
-                    noise = torch.randn(m, draws, zdim, generator=single, device=mean.device, dtype=mean.dtype)
-                elif per_scene is None:  # a generator lives on the CPU
-                    noise = sobol_normals((m, draws, zdim), single, mean.dtype).to(mean.device)
-                else:  # [M, S, Z]: the agents are scene-major, as agent_mask orders them
-                    draw = sobol_normals if sobol else torch_normals
-                    scene_draws = scene_normals(per_scene, agent, lambda c: (c, draws, zdim), mean.dtype, draw)
-                    noise = torch.cat(scene_draws).to(mean.device)
-                if self.config.latent.sample_noise == "quantile":
-                    noise = with_quantile_axis(noise, self._principal_latent_axis(logvar))
-                z = reparameterize(mean, logvar, noise)
+            # latent.sample_select = "kmeans" or "kmedoids": draw S candidates, keep K representatives (below).
+            draws = self.candidate_count(num_samples, sample_select)
+            # Sample s draws from the s-th most likely mode (cycling when S > C). With one component this is plain
+            # sampling from the Gaussian prior.
+            comp = order[:, torch.arange(draws, device=means.device) % c]  # [M, S]
+            index = comp[..., None].expand(m, draws, zdim)
+            mean, logvar = means.gather(1, index), logvars.gather(1, index)  # [M, S, Z]
+            per_scene = scene_generators(generator, b)
+            sobol = self.config.latent.sample_noise in ("sobol", "quantile")
+            single = generator if isinstance(generator, torch.Generator) else None  # when per_scene is None
+            if per_scene is None and not sobol:
+                noise = torch.randn(m, draws, zdim, generator=single, device=mean.device, dtype=mean.dtype)
+            elif per_scene is None:  # a generator lives on the CPU
+                noise = sobol_normals((m, draws, zdim), single, mean.dtype).to(mean.device)
+            else:  # [M, S, Z]: the agents are scene-major, as agent_mask orders them
+                draw = sobol_normals if sobol else torch_normals
+                scene_draws = scene_normals(per_scene, agent, lambda c: (c, draws, zdim), mean.dtype, draw)
+                noise = torch.cat(scene_draws).to(mean.device)
+            if self.config.latent.sample_noise == "quantile":
+                noise = with_quantile_axis(noise, self._principal_latent_axis(logvar))
+            z = reparameterize(mean, logvar, noise)
             local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
             if draws > num_samples:
                 with torch.profiler.record_function("select"):
                     method = sample_select or self.config.latent.sample_select
                     local = select_representatives(local, num_samples, method)  # [M, K, T, 3]
-            if mode == "sample" and self.config.latent.sample_order == "progress":
+            if self.config.latent.sample_order == "progress":
                 local = order_by_progress(local)
             return self._to_world(out, agent, local, origin, yaw)
 
