@@ -1,7 +1,7 @@
 """Training throughput of every shipped config on a dataset, and the projected wall time of the default schedule.
 
     python benchmarks/train_speed.py --dataset DIR [--steps 8] [--threads 2] [--configs vehicles.toml,mm_mlp.toml]
-        [--reference --rounds 2]
+        [--reference --rounds 2] [--full-loss --rounds 2]
 
 For each config: the model is built as ``wagdat train`` builds it, one warm-up step is run, then ``--steps``
 optimizer steps (collate included, batches of the config's ``batch_size``) are timed, giving scenes/s and
@@ -13,6 +13,10 @@ With ``--reference`` every config is also timed with the plain forms that the mo
 Context CNN layer through ``Conv2d``, ``F.affine_grid`` for the context patches' grids, the topological attention's
 energy and softmax through autograd), alternating with the shipped code for ``--rounds`` rounds in one run, and
 the ratio of the medians is printed (the GRU's split gates have no switch and run in both).
+
+Each config trains what ``wagdat train`` trains (``[train] train_only``), through the loss it picks: the single
+sample's term alone (``SocialWaGDAT.point_loss``) where only the single sample's parts learn. ``--full-loss`` times
+such configs against the full training loss instead (alternating, as ``--reference`` does).
 """
 
 from __future__ import annotations
@@ -33,7 +37,16 @@ import wagdat.data.context as context_module
 import wagdat.nn.attention as attention_module
 import wagdat.nn.features as features_module
 from wagdat.registry import model_class
-from wagdat.train import TrainConfig, _subset_indices, make_collator, make_torch_dataset, maps_state, open_dataset
+from wagdat.train import (
+    TrainConfig,
+    _point_parts_only,
+    _subset_indices,
+    _trainable_parameters,
+    make_collator,
+    make_torch_dataset,
+    maps_state,
+    open_dataset,
+)
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "wagdat" / "configs"
 DEFAULT = "vehicles.toml"
@@ -62,7 +75,9 @@ def reference_implementations() -> Iterator[None]:
         context_module._affine_grid, attention_module.kernel_attention, features_module.DENSE_CONV_MAX = saved
 
 
-def measure(config_path: Path, data, steps: int, val_batches: int) -> dict[str, float]:  # type: ignore[no-untyped-def]
+def measure(config_path: Path, data, steps: int, val_batches: int, lean: bool = True) -> dict[str, float]:  # type: ignore[no-untyped-def]
+    """Scenes and agents per second, training and validating; ``lean=False``: the full training loss even where
+    ``wagdat train`` would train on the single sample's term alone."""
     cfg = TrainConfig.from_toml(config_path)
     s = cfg.train
     torch.manual_seed(s.seed)
@@ -88,15 +103,17 @@ def measure(config_path: Path, data, steps: int, val_batches: int) -> dict[str, 
     loader = torch.utils.data.DataLoader(
         train_ds, batch_size=s.batch_size, shuffle=True, collate_fn=collate, generator=gen, drop_last=True
     )
-    opt = torch.optim.Adam(model.parameters(), lr=s.lr)
+    trained = _trainable_parameters(model, s.train_only, config_path.name, False)
+    loss_of = model.point_loss if lean and _point_parts_only(model, trained, config_path.name) else model.training_loss
+    opt = torch.optim.Adam(trained, lr=s.lr)
     batches = itertools.cycle(loader)
 
     def step() -> tuple[int, int]:
         batch = next(batches)
-        loss = model.training_loss(batch)["loss"]
+        loss = loss_of(batch)["loss"]
         opt.zero_grad(set_to_none=True)
         loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), s.grad_clip or float("inf"))
+        torch.nn.utils.clip_grad_norm_(trained, s.grad_clip or float("inf"))
         opt.step()
         return batch.batch_size, int(batch.agent_mask.sum())
 
@@ -129,6 +146,7 @@ def measure(config_path: Path, data, steps: int, val_batches: int) -> dict[str, 
         "epochs": float(s.epochs),
         "budget_min": s.max_train_minutes,
         "params": float(sum(p.numel() for p in model.parameters())),
+        "point_only": float(loss_of == model.point_loss),
     }
 
 
@@ -142,9 +160,12 @@ def main() -> None:
     parser.add_argument(
         "--reference", action="store_true", help="also time the plain implementations, alternating (docstring)"
     )
-    parser.add_argument("--rounds", type=int, default=2, help="with --reference: rounds of each")
+    parser.add_argument(
+        "--full-loss", action="store_true", help="time the full training loss against the single sample's term"
+    )
+    parser.add_argument("--rounds", type=int, default=2, help="with --reference or --full-loss: rounds of each")
     args = parser.parse_args()
-    if args.reference:
+    if args.reference or args.full_loss:
         compare(args)
         return
     torch.set_num_threads(args.threads)
@@ -177,19 +198,24 @@ def main() -> None:
 
 
 def compare(args: argparse.Namespace) -> None:
-    """``--reference``: shipped and plain implementations alternating, medians and their ratio per config."""
+    """``--reference`` / ``--full-loss``: the shipped code alternating with the plain implementations / the full
+    training loss, medians and their ratio per config."""
     torch.set_num_threads(args.threads)
     data = open_dataset(args.dataset)
     names = [n for n in args.configs.split(",") if n] or [DEFAULT]
+    plain_name = "full loss" if args.full_loss else "plain implementations"
     print(f"dataset {args.dataset}: torch threads {args.threads}, {args.steps} timed steps, {args.rounds} rounds each")
-    print("| config | round | train scenes/s, shipped | plain | val scenes/s, shipped | plain |")
+    print(f"| config | round | train scenes/s, shipped | {plain_name} | val scenes/s, shipped | {plain_name} |")
     print("|---|---|---|---|---|---|")
     for name in names:
         rates: dict[str, list[float]] = {"fast": [], "plain": [], "val_fast": [], "val_plain": []}
         for r in range(args.rounds):
             fast = measure(CONFIG_DIR / name, data, args.steps, args.val_batches)
-            with reference_implementations():
-                plain = measure(CONFIG_DIR / name, data, args.steps, args.val_batches)
+            if args.full_loss:
+                plain = measure(CONFIG_DIR / name, data, args.steps, args.val_batches, lean=False)
+            else:
+                with reference_implementations():
+                    plain = measure(CONFIG_DIR / name, data, args.steps, args.val_batches)
             rates["fast"].append(fast["scenes_per_s"])
             rates["plain"].append(plain["scenes_per_s"])
             rates["val_fast"].append(fast["val_scenes_per_s"])
@@ -201,7 +227,7 @@ def compare(args: argparse.Namespace) -> None:
             )
         med = {k: statistics.median(v) for k, v in rates.items()}
         print(
-            f"\n{name}: training {med['fast'] / med['plain']:.2f}x the plain implementations' scenes/s "
+            f"\n{name}: training {med['fast'] / med['plain']:.2f}x the {plain_name}'s scenes/s "
             f"(medians {med['fast']:.1f} / {med['plain']:.1f}), validation {med['val_fast'] / med['val_plain']:.2f}x "
             f"({med['val_fast']:.1f} / {med['val_plain']:.1f})"
         )

@@ -600,9 +600,8 @@ class SocialWaGDAT(nn.Module):
             z = torch.cat([z, reparameterize(means_p[:, comp], logvars_p[:, comp], noise)], dim=1)  # [M, 1+K, Z]
 
         z_point = None
-        if self.point_latent is not None:  # the single sample: the likeliest mode's mean plus the learned offset
-            top = logits_p.argmax(-1)[:, None, None].expand(m, 1, zdim)
-            z_point = means_p.gather(1, top).detach() + self.point_latent(v_h.detach())[:, None]  # [M, 1, Z]
+        if self.point_latent is not None:
+            z_point = self._point_latent_sample(v_h.detach(), means_p.detach(), logits_p)  # [M, 1, Z]
             if self.point_decoder is None:
                 z = torch.cat([z, z_point], dim=1)
         ph = batch.history.new_zeros(())  # placeholder so every key exists
@@ -612,7 +611,7 @@ class SocialWaGDAT(nn.Module):
             assert z_point is not None
             point_local = self._decode(v_h.detach(), z_point, speed0, delta0, axles, steps, self.point_decoder)
             local = torch.cat([local, point_local], dim=1)
-        target = rotate(future[..., XY][sel] - origin[sel][:, None], -yaw[sel][:, None])  # [M, T_f, 2]
+        target = self._local_target(future, origin, yaw, sel)  # [M, T_f, 2]
         m_f = fmask[sel].to(target.dtype)  # [M, T_f]
         sq = ((local[..., :2] - target[:, None]) ** 2).sum(-1)  # [M, 1(+K), T_f]
         valid_steps = m_f.sum()
@@ -661,6 +660,62 @@ class SocialWaGDAT(nn.Module):
             "point": point,
             "ade": ade.detach(),
         }
+
+    def point_loss(self, batch: SceneBatch) -> dict[str, Tensor]:
+        """``training_loss``'s single-sample term alone (``latent.point_latent``): ``{"loss": point_weight * point,
+        "point": point}``, the same values and the same gradients for ``point_latent`` and ``point_decoder``, with
+        no future encoder, posterior or K-sample decode, and the history encoder, the prior and the initial
+        dynamics under ``no_grad``. For a run that trains those two parts alone (``[train] train_only``), where
+        every other term's gradient is discarded: ``wagdat train`` picks it by itself there.
+
+        Raises:
+            ValueError: the model has no ``latent.point_latent``, or the batch has no ground truth.
+        """
+        if self.point_latent is None:
+            raise ValueError("point_loss needs a model with latent.point_latent")
+        if batch.future is None or batch.future_mask is None:
+            raise ValueError("point_loss needs a batch with future and future_mask")
+        inputs = self._history_inputs(batch)
+        agent = batch.agent_mask.bool()
+        fmask = batch.future_mask.bool() & agent[..., None]  # [B, N, T_f]
+        sel = fmask.any(-1)  # [B, N]
+        if not bool(sel.any()):
+            zero = batch.history.new_zeros(())
+            return {"loss": zero, "point": zero}
+        future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
+        steps = future.shape[2]
+        origin, yaw = inputs["origin"], inputs["yaw"]
+        with torch.no_grad():  # what training_loss detaches for this term, and the frozen rest
+            v_h = self._encode(
+                self.history_encoder,
+                inputs["history"],
+                inputs["mask"],
+                origin,
+                yaw,
+                inputs["patches"],
+                self._context_valid(batch, inputs["patches"]),
+            )[sel]  # [M, D]
+            means_p, _, logits_p = self._prior(v_h)
+            speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
+        z_point = self._point_latent_sample(v_h, means_p, logits_p)  # [M, 1, Z]
+        local = self._decode(v_h, z_point, speed0, delta0, axles, steps, self.point_decoder)[:, 0]  # [M, T_f, 3]
+        target = self._local_target(future, origin, yaw, sel)
+        m_f = fmask[sel].to(target.dtype)
+        dist = torch.sqrt(((local[..., :2] - target) ** 2).sum(-1) + 1e-12)  # [M, T_f]
+        point = (dist * m_f).sum() / m_f.sum()
+        return {"loss": self.config.loss.point_weight * point, "point": point}
+
+    def _point_latent_sample(self, v_h: Tensor, means_p: Tensor, logits_p: Tensor) -> Tensor:
+        """The single sample's latent ``[M, 1, Z]``: the likeliest mode's mean plus ``point_latent``'s offset."""
+        assert self.point_latent is not None
+        m, _, zdim = means_p.shape
+        top = logits_p.argmax(-1)[:, None, None].expand(m, 1, zdim)
+        return means_p.gather(1, top) + self.point_latent(v_h)[:, None]
+
+    @staticmethod
+    def _local_target(future: Tensor, origin: Tensor, yaw: Tensor, sel: Tensor) -> Tensor:
+        """The selected agents' future positions in their t0 frames, ``[M, T_f, 2]``."""
+        return rotate(future[..., XY][sel] - origin[sel][:, None], -yaw[sel][:, None])
 
     def extra_repr(self) -> str:
         cfg = self.config

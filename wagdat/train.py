@@ -509,12 +509,30 @@ def resolve_device(device: str, dist: DistInfo) -> torch.device:
 class _LossModule(nn.Module):
     """Routes ``forward`` to ``training_loss`` so that DDP's forward hooks run (gradient sync needs them)."""
 
-    def __init__(self, model: nn.Module) -> None:
+    def __init__(self, model: nn.Module, point_only: bool = False) -> None:
         super().__init__()
         self.model = model
+        self.point_only = point_only
 
     def forward(self, batch: SceneBatch) -> dict[str, Tensor]:
-        return self.model.training_loss(batch)
+        return self.model.point_loss(batch) if self.point_only else self.model.training_loss(batch)
+
+
+POINT_PARTS = ("point_latent", "point_decoder")
+
+
+def _point_parts_only(model: nn.Module, trained: list[nn.Parameter], where: str) -> bool:
+    """Whether every trained parameter belongs to the single sample's parts (``latent.point_latent``,
+    ``latent.point_decoder``): then only the point term reaches them and ``point_loss`` gives its gradients
+    without the K-sample decode. Raises a UserError when that term is off (``loss.point_weight = 0``)."""
+    if getattr(model, "point_latent", None) is None:
+        return False
+    chosen = {id(p) for p in trained}
+    if not all(_has_prefix(n, POINT_PARTS) for n, p in model.named_parameters() if id(p) in chosen):
+        return False
+    if model.config.loss.point_weight <= 0:
+        raise UserError(f"{where}: [train] train_only selects the single sample's parts, but loss.point_weight is 0")
+    return True
 
 
 def _all_reduce_sum(values: Tensor, dist: DistInfo) -> Tensor:
@@ -943,7 +961,10 @@ def train(
 
     # Before DDP wraps the model: it registers gradient hooks for the parameters that require gradients.
     trained = _trainable_parameters(model, settings.train_only, where, dist.is_main)
-    wrapped: nn.Module = _LossModule(model)
+    point_only = _point_parts_only(model, trained, where)
+    if point_only and dist.is_main:
+        logger.info("only the single sample's parts learn: training on its term alone (no K-sample decode)")
+    wrapped: nn.Module = _LossModule(model, point_only)
     if dist.enabled:
         wrapped = nn.parallel.DistributedDataParallel(
             wrapped,

@@ -825,6 +825,37 @@ def test_point_decoder_starts_as_the_decoder_and_trains_only_the_single_sample(t
         SocialWaGDAT.from_config({"latent": {"point_decoder": True}}, EXTRA)
 
 
+@pytest.mark.parametrize("own_decoder", [False, True])
+def test_point_loss_is_the_point_term_with_its_gradients(own_decoder: bool) -> None:
+    model = _model(latent={"point_latent": True, "point_decoder": own_decoder}).train()
+    with torch.no_grad():  # a non-zero offset, so that the point latent's weights get gradients
+        for p in model.point_latent.parameters():
+            p.normal_(std=0.1)
+    batch = _batch()
+    parts = ("point_latent.", "point_decoder.")
+    for name, p in model.named_parameters():
+        p.requires_grad_(name.startswith(parts))  # what [train] train_only = ["point_latent", "point_decoder"] does
+    calls = []
+    model.future_encoder.register_forward_hook(lambda *_: calls.append(1))
+    grads = []
+    for terms in (model.training_loss, model.point_loss):
+        calls.clear()
+        model.zero_grad()
+        out = terms(batch)
+        out["loss"].backward()
+        grads.append({n: p.grad.clone() for n, p in model.named_parameters() if n.startswith(parts)})
+        grads[-1]["value"] = out["point"].detach()
+    assert set(out) == {"loss", "point"} and not calls  # point_loss: no future encoding (nor K samples)
+    assert float(grads[0]["value"]) > 0 and any(bool(g.any()) for n, g in grads[1].items() if n != "value")
+    torch.testing.assert_close(grads[1], grads[0])
+    empty = replace(batch, future_mask=torch.zeros_like(batch.future_mask))
+    assert float(model.point_loss(empty)["loss"]) == 0.0
+    with pytest.raises(ValueError, match="latent.point_latent"):
+        _model().point_loss(batch)
+    with pytest.raises(ValueError, match="ground truth|future"):
+        model.point_loss(replace(batch, future=None))
+
+
 def test_variety_noise_sobol_draws_the_training_samples_as_inference_does() -> None:
     batch = _batch()
     losses = {}

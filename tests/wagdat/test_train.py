@@ -27,6 +27,7 @@ from wagdat.data.splits import SplitSpec
 from wagdat.data.tracks import Tracks
 from wagdat.errors import UserError
 from wagdat.layout import HEADING, XY, AgentKind
+from wagdat.model import SocialWaGDAT
 from wagdat.predictor import PredictorInfo
 from wagdat.registry import register_model
 from wagdat.train import TrainConfig, TrainSettings, budget_cosine_lr, min_ade_fde_sums, train
@@ -449,6 +450,35 @@ def test_train_only_trains_the_named_head_and_selects_on_ade_1(dataset: Path, tm
         train(dataset, wrong, tmp_path / "c", device="cpu", init_from=init)
     with pytest.raises(UserError, match="select: must be"):
         TrainConfig.from_toml(write_config(tmp_path / "s.toml", train='select = "fde"'))
+
+
+def test_training_the_single_samples_parts_alone_skips_the_k_samples(
+    dataset: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``train_only`` = the point parts: ``point_loss`` alone runs (never the full loss), only those parts move."""
+    point = 'preset = "pedestrians"\nvariant = "T"\n[model.latent]\npoint_latent = true\npoint_decoder = true\n'
+    small = "max_train_scenes = 16\nval_max_scenes = 8\npatience = 0\n"
+    base = write_config(tmp_path / "base.toml", "wagdat", small, point)
+    train(dataset, TrainConfig.from_toml(base).replace_train(epochs=1), tmp_path / "a", device="cpu")
+    only = small + 'train_only = ["point_latent", "point_decoder"]\nselect = "ade_1"\nlr = 1e-2'
+    cfg = TrainConfig.from_toml(write_config(tmp_path / "p.toml", "wagdat", only, point))
+
+    def full_loss(*_: object) -> None:
+        raise AssertionError("the full training loss ran")
+
+    monkeypatch.setattr(SocialWaGDAT, "training_loss", full_loss)
+    result = train(dataset, cfg, tmp_path / "b", device="cpu", init_from=tmp_path / "a" / "best.pt")
+    before, after = read_checkpoint(tmp_path / "a" / "best.pt")[0]["state_dict"], result.model.state_dict()
+    moved = {k for k in after if not torch.equal(after[k], before[k])}
+    assert moved and all(k.startswith(("point_latent.", "point_decoder.")) for k in moved)
+    history = json.loads((tmp_path / "b" / "history.json").read_text())["epochs"]
+    assert set(history[0]["train"]) == {"loss", "point"} and history[0]["train"]["point"] > 0
+    off = TrainConfig.from_toml(
+        write_config(tmp_path / "z.toml", "wagdat", only, point + "[model.loss]\npoint_weight = 0\n")
+    )
+    with pytest.raises(UserError, match="point_weight is 0"):
+        train(dataset, off, tmp_path / "c", device="cpu", init_from=tmp_path / "a" / "best.pt")
+    assert not (tmp_path / "c").exists()
 
 
 def test_early_stopping_and_time_budget(dataset: Path, tmp_path: Path) -> None:
