@@ -177,6 +177,11 @@ class LatentConfig:
             main one (its weights copied from the main decoder when a run starts from a checkpoint without it),
             fed the history encoding detached, so the single sample's training reaches neither the encoder nor the
             K samples' decoder. Train it with the offset: ``train_only = ["point_latent", "point_decoder"]``.
+        point_encoder: our addition, with ``point_decoder``: the single sample reads a history encoding of its own,
+            a copy of the history encoder's graph attention (topological and temporal layers; copied from the
+            main one when a run starts from a checkpoint without it) over the shared State, Relation and Context
+            features (detached), so its training still reaches nothing the K samples use. Train it with the other
+            two: ``train_only = ["point_latent", "point_decoder", "point_encoder"]``.
         mmd_kernel: ``"rbf"`` or ``"imq"`` (inverse multiquadric, as in Wasserstein auto-encoders).
         mmd_bandwidth: kernel scale ``sigma^2`` per latent dimension (the kernel uses ``2 * dim * sigma^2``).
         sample_select: how ``predict`` turns prior draws into its K samples (inference only; training is the
@@ -220,6 +225,7 @@ class LatentConfig:
     point_head: bool = False
     point_latent: bool = False
     point_decoder: bool = False
+    point_encoder: bool = False
     mmd_kernel: Literal["rbf", "imq"] = "imq"
     mmd_bandwidth: float = 1.0
     sample_select: SampleSelect = "iid"
@@ -245,6 +251,10 @@ class LatentConfig:
             raise ValueError(f"latent.point_decoder must be true or false, got {self.point_decoder!r}")
         if self.point_decoder and not self.point_latent:
             raise ValueError("latent.point_decoder needs latent.point_latent")
+        if not isinstance(self.point_encoder, bool):
+            raise ValueError(f"latent.point_encoder must be true or false, got {self.point_encoder!r}")
+        if self.point_encoder and not self.point_decoder:
+            raise ValueError("latent.point_encoder needs latent.point_decoder")
         _choice("latent.mmd_kernel", self.mmd_kernel, ("rbf", "imq"))
         _positive("latent.mmd_bandwidth", self.mmd_bandwidth)
         _choice("latent.sample_select", self.sample_select, SAMPLE_SELECTS)

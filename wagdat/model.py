@@ -194,16 +194,24 @@ class SocialWaGDAT(nn.Module):
         # latent.point_decoder: the single sample's own decoder, a copy (no new random draws: the parts above keep
         # their initial weights with or without it).
         self.point_decoder: nn.Module | None = copy.deepcopy(self.decoder) if lat.point_decoder else None
+        # latent.point_encoder: the single sample's own copy of the history encoder's graph attention.
+        self.point_encoder: GDATEncoder | None = copy.deepcopy(self.history_encoder) if lat.point_encoder else None
 
     # ------------------------------------------------------------------ TrainableModel
     def warm_start_copies(self, loaded: set[str]) -> list[str]:
         """After a warm start that set the state-dict keys ``loaded`` (loaded, or kept fresh on purpose): a
-        ``point_decoder`` the checkpoint lacked starts as a copy of the loaded main decoder. Returns the keys so
-        filled."""
-        if self.point_decoder is None or any(k.startswith("point_decoder.") for k in loaded):
-            return []
-        self.point_decoder.load_state_dict(self.decoder.state_dict())
-        return [f"point_decoder.{k}" for k in self.point_decoder.state_dict()]
+        ``point_decoder`` / ``point_encoder`` the checkpoint lacked starts as a copy of the loaded main decoder /
+        history encoder. Returns the keys so filled."""
+        filled = []
+        for name, copy_of, source in (
+            ("point_decoder", self.point_decoder, self.decoder),
+            ("point_encoder", self.point_encoder, self.history_encoder),
+        ):
+            if copy_of is None or any(k.startswith(f"{name}.") for k in loaded):
+                continue
+            copy_of.load_state_dict(source.state_dict())
+            filled += [f"{name}.{k}" for k in copy_of.state_dict()]
+        return filled
 
     @classmethod
     def from_config(cls, config: dict[str, Any], extra: dict[str, Any]) -> SocialWaGDAT:
@@ -278,6 +286,29 @@ class SocialWaGDAT(nn.Module):
         if batch.context_valid is None:
             return torch.ones(batch.batch_size, dtype=torch.bool, device=patches.device)
         return batch.context_valid.bool()
+
+    def _encode_history(
+        self, inputs: dict[str, Tensor | None], context_valid: Tensor | None, main_grad: bool = True
+    ) -> tuple[Tensor, Tensor]:
+        """The history encodings ``[B, N, D]``: the main one (under ``no_grad`` unless ``main_grad``) and the
+        single sample's (``latent.point_encoder``'s over the same features detached; else the main one
+        detached)."""
+        states, mask, patches = inputs["history"], inputs["mask"], inputs["patches"]
+        assert states is not None and mask is not None
+        with torch.set_grad_enabled(main_grad and torch.is_grad_enabled()):
+            nodes = self.features.nodes(
+                states,
+                mask,
+                inputs["origin"],
+                inputs["yaw"],
+                patches if self.config.uses_context else None,
+                context_valid,
+            )
+            edge_sq, adjacency = self.features.edges(states, mask)
+            v_h = self.history_encoder(nodes, mask, edge_sq, adjacency)
+        if self.point_encoder is None:
+            return v_h, v_h.detach()
+        return v_h, self.point_encoder(nodes.detach(), mask, edge_sq.detach(), adjacency)
 
     def _encode(
         self,
@@ -402,16 +433,8 @@ class SocialWaGDAT(nn.Module):
             out = batch.history.new_zeros(b, n, num_samples, steps, POSE_DIM)
             if not bool(agent.any()):
                 return out
-            ctx_valid = self._context_valid(batch, inputs["patches"])
-            v_h = self._encode(
-                self.history_encoder,
-                inputs["history"],
-                inputs["mask"],
-                inputs["origin"],
-                inputs["yaw"],
-                inputs["patches"],
-                ctx_valid,
-            )[agent]  # [M, D]
+            v_h_all, v_p_all = self._encode_history(inputs, self._context_valid(batch, inputs["patches"]))
+            v_h = v_h_all[agent]  # [M, D]
             means, logvars, logits = self._prior(v_h)
             m, c, zdim = means.shape
             speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
@@ -422,10 +445,11 @@ class SocialWaGDAT(nn.Module):
             order = torch.argsort(logits, dim=-1, descending=True, stable=True)  # [M, C]: modes by weight
             if mode == "mean":  # the likeliest mode's mean (plus the point latent), one deterministic decode through
                 # latent.point_decoder where there is one, the same for every sample
+                v_p = v_p_all[agent]  # latent.point_encoder's, where there is one
                 z = means.gather(1, order[:, :1, None].expand(m, 1, zdim))  # [M, 1, Z]
                 if self.point_latent is not None:
-                    z = z + self.point_latent(v_h)[:, None]
-                local = self._decode(v_h, z, speed0, delta0, axles, steps, self.point_decoder)
+                    z = z + self.point_latent(v_p)[:, None]
+                local = self._decode(v_p, z, speed0, delta0, axles, steps, self.point_decoder)
                 return self._to_world(out, agent, local.expand(-1, num_samples, -1, -1), origin, yaw)
             # latent.sample_select = "kmeans" or "kmedoids": draw S candidates, keep K representatives (below).
             draws = self.candidate_count(num_samples, sample_select)
@@ -555,11 +579,8 @@ class SocialWaGDAT(nn.Module):
             return dict.fromkeys(keys, zero)
         future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
         steps = future.shape[2]
-        ctx_valid = self._context_valid(batch, inputs["patches"])
         origin, yaw = inputs["origin"], inputs["yaw"]
-        v_h_all = self._encode(
-            self.history_encoder, inputs["history"], inputs["mask"], origin, yaw, inputs["patches"], ctx_valid
-        )  # [B, N, D]
+        v_h_all, v_p_all = self._encode_history(inputs, self._context_valid(batch, inputs["patches"]))  # [B, N, D]
         fut_ctx_valid = self._context_valid(batch, batch.context_future)
         v_f_all = self._encode(self.future_encoder, future, fmask, origin, yaw, batch.context_future, fut_ctx_valid)
 
@@ -601,15 +622,15 @@ class SocialWaGDAT(nn.Module):
 
         z_point = None
         if self.point_latent is not None:
-            z_point = self._point_latent_sample(v_h.detach(), means_p.detach(), logits_p)  # [M, 1, Z]
+            z_point = self._point_latent_sample(v_p_all[sel], means_p.detach(), logits_p)  # [M, 1, Z]
             if self.point_decoder is None:
                 z = torch.cat([z, z_point], dim=1)
         ph = batch.history.new_zeros(())  # placeholder so every key exists
         speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
         local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, 1(+K)(+1), T_f, 3]
-        if self.point_decoder is not None:  # its own decoder, fed the history detached: [M, 1, T_f, 3] appended
+        if self.point_decoder is not None:  # its own decoder, fed its own history encoding: [M, 1, T_f, 3] appended
             assert z_point is not None
-            point_local = self._decode(v_h.detach(), z_point, speed0, delta0, axles, steps, self.point_decoder)
+            point_local = self._decode(v_p_all[sel], z_point, speed0, delta0, axles, steps, self.point_decoder)
             local = torch.cat([local, point_local], dim=1)
         target = self._local_target(future, origin, yaw, sel)  # [M, T_f, 2]
         m_f = fmask[sel].to(target.dtype)  # [M, T_f]
@@ -663,10 +684,10 @@ class SocialWaGDAT(nn.Module):
 
     def point_loss(self, batch: SceneBatch) -> dict[str, Tensor]:
         """``training_loss``'s single-sample term alone (``latent.point_latent``): ``{"loss": point_weight * point,
-        "point": point}``, the same values and the same gradients for ``point_latent`` and ``point_decoder``, with
-        no future encoder, posterior or K-sample decode, and the history encoder, the prior and the initial
-        dynamics under ``no_grad``. For a run that trains those two parts alone (``[train] train_only``), where
-        every other term's gradient is discarded: ``wagdat train`` picks it by itself there.
+        "point": point}``, the same values and the same gradients for ``point_latent``, ``point_decoder`` and
+        ``point_encoder``, with no future encoder, posterior or K-sample decode, and the main history encoding,
+        the prior and the initial dynamics under ``no_grad``. For a run that trains those parts alone (``[train]
+        train_only``), where every other term's gradient is discarded: ``wagdat train`` picks it by itself there.
 
         Raises:
             ValueError: the model has no ``latent.point_latent``, or the batch has no ground truth.
@@ -685,20 +706,15 @@ class SocialWaGDAT(nn.Module):
         future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
         steps = future.shape[2]
         origin, yaw = inputs["origin"], inputs["yaw"]
-        with torch.no_grad():  # what training_loss detaches for this term, and the frozen rest
-            v_h = self._encode(
-                self.history_encoder,
-                inputs["history"],
-                inputs["mask"],
-                origin,
-                yaw,
-                inputs["patches"],
-                self._context_valid(batch, inputs["patches"]),
-            )[sel]  # [M, D]
-            means_p, _, logits_p = self._prior(v_h)
+        # the main encoding, the prior and the initial dynamics under no_grad: what training_loss detaches for this
+        # term, and the frozen rest
+        v_h_all, v_p_all = self._encode_history(inputs, self._context_valid(batch, inputs["patches"]), False)
+        v_p = v_p_all[sel]  # [M, D]
+        with torch.no_grad():
+            means_p, _, logits_p = self._prior(v_h_all[sel])
             speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
-        z_point = self._point_latent_sample(v_h, means_p, logits_p)  # [M, 1, Z]
-        local = self._decode(v_h, z_point, speed0, delta0, axles, steps, self.point_decoder)[:, 0]  # [M, T_f, 3]
+        z_point = self._point_latent_sample(v_p, means_p, logits_p)  # [M, 1, Z]
+        local = self._decode(v_p, z_point, speed0, delta0, axles, steps, self.point_decoder)[:, 0]  # [M, T_f, 3]
         target = self._local_target(future, origin, yaw, sel)
         m_f = fmask[sel].to(target.dtype)
         dist = torch.sqrt(((local[..., :2] - target) ** 2).sum(-1) + 1e-12)  # [M, T_f]

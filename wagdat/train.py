@@ -108,6 +108,9 @@ class TrainSettings:
             holds scenes of similar agent count, so it pads less); 0: plain shuffled batches.
         train_only: train only the parameters whose names start with one of these prefixes (module names such
             as ``"point_head"``; empty: all); the others stay as initialised (``--init-from``) and get no gradient.
+            When it selects the single sample's parts alone (``point_latent``, ``point_decoder``,
+            ``point_encoder``), training runs their term alone (``SocialWaGDAT.point_loss``: no K-sample decode,
+            ~3x the scenes/s; the same gradients).
         init_fresh: parameter-name prefixes that ``--init-from`` does not copy (they keep the new model's
             initialisation although the checkpoint has them), for a part whose meaning the config changed with
             its shape kept: ``["decoder.core.head"]`` when a displacement decoder starts from a bicycle decoder's
@@ -518,12 +521,12 @@ class _LossModule(nn.Module):
         return self.model.point_loss(batch) if self.point_only else self.model.training_loss(batch)
 
 
-POINT_PARTS = ("point_latent", "point_decoder")
+POINT_PARTS = ("point_latent", "point_decoder", "point_encoder")
 
 
 def _point_parts_only(model: nn.Module, trained: list[nn.Parameter], where: str) -> bool:
     """Whether every trained parameter belongs to the single sample's parts (``latent.point_latent``,
-    ``latent.point_decoder``): then only the point term reaches them and ``point_loss`` gives its gradients
+    ``point_decoder``, ``point_encoder``): then only the point term reaches them and ``point_loss`` gives its gradients
     without the K-sample decode. Raises a UserError when that term is off (``loss.point_weight = 0``)."""
     if getattr(model, "point_latent", None) is None:
         return False

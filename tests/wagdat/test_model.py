@@ -825,16 +825,19 @@ def test_point_decoder_starts_as_the_decoder_and_trains_only_the_single_sample(t
         SocialWaGDAT.from_config({"latent": {"point_decoder": True}}, EXTRA)
 
 
-@pytest.mark.parametrize("own_decoder", [False, True])
-def test_point_loss_is_the_point_term_with_its_gradients(own_decoder: bool) -> None:
-    model = _model(latent={"point_latent": True, "point_decoder": own_decoder}).train()
-    with torch.no_grad():  # a non-zero offset, so that the point latent's weights get gradients
+@pytest.mark.parametrize("own", ["", "decoder", "encoder"])
+def test_point_loss_is_the_point_term_with_its_gradients(own: str) -> None:
+    parts = {"point_decoder": own in ("decoder", "encoder"), "point_encoder": own == "encoder"}
+    model = _model(latent={"point_latent": True, **parts}).train()
+    with torch.no_grad():  # a non-zero offset and decoder head, so that every point part gets gradients
         for p in model.point_latent.parameters():
             p.normal_(std=0.1)
+        if model.point_decoder is not None:
+            model.point_decoder.load_state_dict(model.decoder.state_dict())
     batch = _batch()
-    parts = ("point_latent.", "point_decoder.")
+    parts = ("point_latent.", "point_decoder.", "point_encoder.")
     for name, p in model.named_parameters():
-        p.requires_grad_(name.startswith(parts))  # what [train] train_only = ["point_latent", "point_decoder"] does
+        p.requires_grad_(name.startswith(parts))  # what [train] train_only = [those three] does
     calls = []
     model.future_encoder.register_forward_hook(lambda *_: calls.append(1))
     grads = []
@@ -847,6 +850,8 @@ def test_point_loss_is_the_point_term_with_its_gradients(own_decoder: bool) -> N
         grads[-1]["value"] = out["point"].detach()
     assert set(out) == {"loss", "point"} and not calls  # point_loss: no future encoding (nor K samples)
     assert float(grads[0]["value"]) > 0 and any(bool(g.any()) for n, g in grads[1].items() if n != "value")
+    if own == "encoder":
+        assert any(n.startswith("point_encoder.") and bool(g.any()) for n, g in grads[1].items() if n != "value")
     torch.testing.assert_close(grads[1], grads[0])
     empty = replace(batch, future_mask=torch.zeros_like(batch.future_mask))
     assert float(model.point_loss(empty)["loss"]) == 0.0
@@ -854,6 +859,39 @@ def test_point_loss_is_the_point_term_with_its_gradients(own_decoder: bool) -> N
         _model().point_loss(batch)
     with pytest.raises(ValueError, match="ground truth|future"):
         model.point_loss(replace(batch, future=None))
+
+
+def test_point_encoder_starts_as_the_history_encoder_and_learns_only_the_single_sample() -> None:
+    ref = _model(latent={"point_latent": True, "point_decoder": True})
+    model = _model(latent={"point_latent": True, "point_decoder": True, "point_encoder": True})
+    batch = _batch()
+    with torch.no_grad():  # a trained offset and decoder, as after the point decoder's own training
+        for p in [*ref.point_latent.parameters(), *ref.point_decoder.parameters()]:
+            p.add_(0.05 * torch.randn_like(p))
+    payload = {"predictor": "wagdat", "state_dict": ref.state_dict()}
+    _warm_start(model, payload, "ref.pt", "wagdat", False)  # point_encoder copied from the history encoder
+    torch.testing.assert_close(model.point_encoder.state_dict(), model.history_encoder.state_dict())
+    torch.testing.assert_close(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
+    assert model.warm_start_copies({"point_encoder.x", "point_decoder.x"}) == []  # a checkpoint that has them
+    model.train()
+    model.zero_grad()
+    model.training_loss(batch)["point"].backward()  # everything trainable: the point term reaches its own parts
+    reached = {n.split(".")[0] for n, p in model.named_parameters() if p.grad is not None and bool(p.grad.any())}
+    assert reached == {"point_latent", "point_decoder", "point_encoder"}
+    trained = [p for n, p in model.named_parameters() if n.startswith("point_")]
+    opt = torch.optim.Adam(trained, lr=1e-2)
+    first = float(model.point_loss(batch)["point"].detach())
+    for _ in range(20):
+        opt.zero_grad()
+        model.point_loss(batch)["loss"].backward()
+        opt.step()
+    assert float(model.point_loss(batch)["point"].detach()) < first
+    model.eval()
+    pairs = zip(model.point_encoder.parameters(), model.history_encoder.parameters(), strict=True)
+    assert any(not torch.equal(a, b) for a, b in pairs)  # it moved; the history encoder did not
+    torch.testing.assert_close(_seeded(model, batch), _seeded(ref, batch))  # the K samples stay as they were
+    with pytest.raises(UserError, match="point_encoder needs latent.point_decoder"):
+        SocialWaGDAT.from_config({"latent": {"point_latent": True, "point_encoder": True}}, EXTRA)
 
 
 def test_variety_noise_sobol_draws_the_training_samples_as_inference_does() -> None:

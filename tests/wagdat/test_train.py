@@ -457,10 +457,11 @@ def test_training_the_single_samples_parts_alone_skips_the_k_samples(
 ) -> None:
     """``train_only`` = the point parts: ``point_loss`` alone runs (never the full loss), only those parts move."""
     point = 'preset = "pedestrians"\nvariant = "T"\n[model.latent]\npoint_latent = true\npoint_decoder = true\n'
+    point += "point_encoder = true\n"
     small = "max_train_scenes = 16\nval_max_scenes = 8\npatience = 0\n"
     base = write_config(tmp_path / "base.toml", "wagdat", small, point)
     train(dataset, TrainConfig.from_toml(base).replace_train(epochs=1), tmp_path / "a", device="cpu")
-    only = small + 'train_only = ["point_latent", "point_decoder"]\nselect = "ade_1"\nlr = 1e-2'
+    only = small + 'train_only = ["point_latent", "point_decoder", "point_encoder"]\nselect = "ade_1"\nlr = 1e-2'
     cfg = TrainConfig.from_toml(write_config(tmp_path / "p.toml", "wagdat", only, point))
 
     def full_loss(*_: object) -> None:
@@ -470,7 +471,8 @@ def test_training_the_single_samples_parts_alone_skips_the_k_samples(
     result = train(dataset, cfg, tmp_path / "b", device="cpu", init_from=tmp_path / "a" / "best.pt")
     before, after = read_checkpoint(tmp_path / "a" / "best.pt")[0]["state_dict"], result.model.state_dict()
     moved = {k for k in after if not torch.equal(after[k], before[k])}
-    assert moved and all(k.startswith(("point_latent.", "point_decoder.")) for k in moved)
+    assert moved and all(k.startswith(("point_latent.", "point_decoder.", "point_encoder.")) for k in moved)
+    assert any(k.startswith("point_encoder.") for k in moved)
     history = json.loads((tmp_path / "b" / "history.json").read_text())["epochs"]
     assert set(history[0]["train"]) == {"loss", "point"} and history[0]["train"]["point"] > 0
     off = TrainConfig.from_toml(
