@@ -146,7 +146,6 @@ def measure(config_path: Path, data, steps: int, val_batches: int, lean: bool = 
         "epochs": float(s.epochs),
         "budget_min": s.max_train_minutes,
         "params": float(sum(p.numel() for p in model.parameters())),
-        "point_only": float(loss_of == model.point_loss),
     }
 
 

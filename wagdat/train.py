@@ -510,7 +510,8 @@ def resolve_device(device: str, dist: DistInfo) -> torch.device:
 
 
 class _LossModule(nn.Module):
-    """Routes ``forward`` to ``training_loss`` so that DDP's forward hooks run (gradient sync needs them)."""
+    """Routes ``forward`` to ``training_loss`` (``point_loss`` with ``point_only``) so that DDP's forward hooks run
+    (gradient sync needs them)."""
 
     def __init__(self, model: nn.Module, point_only: bool = False) -> None:
         super().__init__()
