@@ -288,11 +288,15 @@ class SocialWaGDAT(nn.Module):
         return batch.context_valid.bool()
 
     def _encode_history(
-        self, inputs: dict[str, Tensor | None], context_valid: Tensor | None, main_grad: bool = True
-    ) -> tuple[Tensor, Tensor]:
-        """The history encodings ``[B, N, D]``: the main one (under ``no_grad`` unless ``main_grad``) and the
-        single sample's (``latent.point_encoder``'s over the same features detached; else the main one
-        detached)."""
+        self,
+        inputs: dict[str, Tensor | None],
+        context_valid: Tensor | None,
+        main_grad: bool = True,
+        point: bool = True,
+    ) -> tuple[Tensor, Tensor | None]:
+        """The history encodings ``[B, N, D]``: the main one (under ``no_grad`` unless ``main_grad``) and, with
+        ``point``, the single sample's (``latent.point_encoder``'s over the same features detached; else the main
+        one detached; ``None`` without ``point``, so that K samples never run the point encoder)."""
         states, mask, patches = inputs["history"], inputs["mask"], inputs["patches"]
         assert states is not None and mask is not None
         with torch.set_grad_enabled(main_grad and torch.is_grad_enabled()):
@@ -306,6 +310,8 @@ class SocialWaGDAT(nn.Module):
             )
             edge_sq, adjacency = self.features.edges(states, mask)
             v_h = self.history_encoder(nodes, mask, edge_sq, adjacency)
+        if not point:
+            return v_h, None
         if self.point_encoder is None:
             return v_h, v_h.detach()
         return v_h, self.point_encoder(nodes.detach(), mask, edge_sq.detach(), adjacency)
@@ -433,7 +439,8 @@ class SocialWaGDAT(nn.Module):
             out = batch.history.new_zeros(b, n, num_samples, steps, POSE_DIM)
             if not bool(agent.any()):
                 return out
-            v_h_all, v_p_all = self._encode_history(inputs, self._context_valid(batch, inputs["patches"]))
+            ctx_valid = self._context_valid(batch, inputs["patches"])
+            v_h_all, v_p_all = self._encode_history(inputs, ctx_valid, point=mode == "mean")
             v_h = v_h_all[agent]  # [M, D]
             means, logvars, logits = self._prior(v_h)
             m, c, zdim = means.shape
@@ -445,10 +452,12 @@ class SocialWaGDAT(nn.Module):
             order = torch.argsort(logits, dim=-1, descending=True, stable=True)  # [M, C]: modes by weight
             if mode == "mean":  # the likeliest mode's mean (plus the point latent), one deterministic decode through
                 # latent.point_decoder where there is one, the same for every sample
+                assert v_p_all is not None
                 v_p = v_p_all[agent]  # latent.point_encoder's, where there is one
-                z = means.gather(1, order[:, :1, None].expand(m, 1, zdim))  # [M, 1, Z]
                 if self.point_latent is not None:
-                    z = z + self.point_latent(v_p)[:, None]
+                    z = self._point_latent_sample(v_p, means, logits)  # [M, 1, Z]
+                else:
+                    z = means.gather(1, order[:, :1, None].expand(m, 1, zdim))
                 local = self._decode(v_p, z, speed0, delta0, axles, steps, self.point_decoder)
                 return self._to_world(out, agent, local.expand(-1, num_samples, -1, -1), origin, yaw)
             # latent.sample_select = "kmeans" or "kmedoids": draw S candidates, keep K representatives (below).
@@ -580,7 +589,8 @@ class SocialWaGDAT(nn.Module):
         future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
         steps = future.shape[2]
         origin, yaw = inputs["origin"], inputs["yaw"]
-        v_h_all, v_p_all = self._encode_history(inputs, self._context_valid(batch, inputs["patches"]))  # [B, N, D]
+        ctx_valid = self._context_valid(batch, inputs["patches"])
+        v_h_all, v_p_all = self._encode_history(inputs, ctx_valid, point=self.point_latent is not None)  # [B, N, D]
         fut_ctx_valid = self._context_valid(batch, batch.context_future)
         v_f_all = self._encode(self.future_encoder, future, fmask, origin, yaw, batch.context_future, fut_ctx_valid)
 
@@ -622,6 +632,7 @@ class SocialWaGDAT(nn.Module):
 
         z_point = None
         if self.point_latent is not None:
+            assert v_p_all is not None
             z_point = self._point_latent_sample(v_p_all[sel], means_p.detach(), logits_p)  # [M, 1, Z]
             if self.point_decoder is None:
                 z = torch.cat([z, z_point], dim=1)
@@ -629,7 +640,7 @@ class SocialWaGDAT(nn.Module):
         speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
         local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, 1(+K)(+1), T_f, 3]
         if self.point_decoder is not None:  # its own decoder, fed its own history encoding: [M, 1, T_f, 3] appended
-            assert z_point is not None
+            assert z_point is not None and v_p_all is not None
             point_local = self._decode(v_p_all[sel], z_point, speed0, delta0, axles, steps, self.point_decoder)
             local = torch.cat([local, point_local], dim=1)
         target = self._local_target(future, origin, yaw, sel)  # [M, T_f, 2]
@@ -709,6 +720,7 @@ class SocialWaGDAT(nn.Module):
         # the main encoding, the prior and the initial dynamics under no_grad: what training_loss detaches for this
         # term, and the frozen rest
         v_h_all, v_p_all = self._encode_history(inputs, self._context_valid(batch, inputs["patches"]), False)
+        assert v_p_all is not None
         v_p = v_p_all[sel]  # [M, D]
         with torch.no_grad():
             means_p, _, logits_p = self._prior(v_h_all[sel])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 
 import pytest
@@ -755,6 +756,17 @@ def test_sobol_noise_changes_the_draws_not_the_single_sample(tmp_path) -> None:
     )
 
 
+def _fit(params: list[torch.nn.Parameter], term: Callable[[], torch.Tensor], steps: int) -> tuple[float, float]:
+    """Adam (lr 1e-2) on ``term()`` over ``params`` for ``steps`` steps: the term before and after."""
+    opt = torch.optim.Adam(params, lr=1e-2)
+    first = float(term().detach())
+    for _ in range(steps):
+        opt.zero_grad()
+        term().backward()
+        opt.step()
+    return first, float(term().detach())
+
+
 def test_point_latent_starts_at_the_prior_mean_and_trains_alone() -> None:
     ref = _model()
     model = _model(latent={"point_latent": True})
@@ -769,13 +781,9 @@ def test_point_latent_starts_at_the_prior_mean_and_trains_alone() -> None:
     assert float(terms["point"].detach()) > 0
     for name, p in model.named_parameters():
         p.requires_grad_(name.startswith("point_latent."))  # what [train] train_only = ["point_latent"] does
-    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=1e-2)
-    first = float(model.training_loss(batch)["point"].detach())
-    for _ in range(30):
-        opt.zero_grad()
-        model.training_loss(batch)["point"].backward()
-        opt.step()
-    assert float(model.training_loss(batch)["point"].detach()) < first  # it learns the single sample's ADE
+    params = [p for p in model.parameters() if p.requires_grad]
+    first, last = _fit(params, lambda: model.training_loss(batch)["point"], 30)
+    assert last < first  # it learns the single sample's ADE
     model.eval()
     assert not torch.equal(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
     torch.testing.assert_close(_seeded(model, batch), _seeded(ref, batch))  # the samples stay as they were
@@ -808,13 +816,9 @@ def test_point_decoder_starts_as_the_decoder_and_trains_only_the_single_sample(t
         variety.append(m.training_loss(batch)["variety"])
     torch.testing.assert_close(variety[0], variety[1])  # the K samples' loss as without it
     ref.eval()
-    opt = torch.optim.Adam([*model.point_latent.parameters(), *model.point_decoder.parameters()], lr=1e-2)
-    first = float(model.training_loss(batch)["point"].detach())
-    for _ in range(20):
-        opt.zero_grad()
-        model.training_loss(batch)["point"].backward()
-        opt.step()
-    assert float(model.training_loss(batch)["point"].detach()) < first
+    params = [*model.point_latent.parameters(), *model.point_decoder.parameters()]
+    first, last = _fit(params, lambda: model.training_loss(batch)["point"], 20)
+    assert last < first
     model.eval()
     assert not torch.equal(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
     torch.testing.assert_close(_seeded(model, batch), _seeded(ref, batch))  # the K samples stay as they were
@@ -879,13 +883,8 @@ def test_point_encoder_starts_as_the_history_encoder_and_learns_only_the_single_
     reached = {n.split(".")[0] for n, p in model.named_parameters() if p.grad is not None and bool(p.grad.any())}
     assert reached == {"point_latent", "point_decoder", "point_encoder"}
     trained = [p for n, p in model.named_parameters() if n.startswith("point_")]
-    opt = torch.optim.Adam(trained, lr=1e-2)
-    first = float(model.point_loss(batch)["point"].detach())
-    for _ in range(20):
-        opt.zero_grad()
-        model.point_loss(batch)["loss"].backward()
-        opt.step()
-    assert float(model.point_loss(batch)["point"].detach()) < first
+    first, last = _fit(trained, lambda: model.point_loss(batch)["point"], 20)
+    assert last < first
     model.eval()
     pairs = zip(model.point_encoder.parameters(), model.history_encoder.parameters(), strict=True)
     assert any(not torch.equal(a, b) for a, b in pairs)  # it moved; the history encoder did not
