@@ -38,8 +38,8 @@ SAMPLE_ORDERS: tuple[SampleOrder, ...] = ("draw", "progress")
 # Where the prior draws' standard-normal noise comes from (LatentConfig.sample_noise).
 SampleNoise = Literal["random", "sobol", "quantile"]
 SAMPLE_NOISES: tuple[SampleNoise, ...] = ("random", "sobol", "quantile")
-VarietyNoise = Literal["random", "sobol"]  # training's variety samples (loss.variety_noise)
-VARIETY_NOISES: tuple[VarietyNoise, ...] = ("random", "sobol")
+VarietyNoise = Literal["random", "sobol", "quantile"]  # training's variety samples (loss.variety_noise)
+VARIETY_NOISES: tuple[VarietyNoise, ...] = ("random", "sobol", "quantile")
 VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K", "T+C+K-noatt")
 
 
@@ -373,8 +373,10 @@ class LossConfig:
             error (which sample wins, and what it is trained on): 0 (default) is the mean over the steps alone;
             1 weighs the final displacement as much as the average one.
         variety_noise: the variety samples' prior noise, as ``latent.sample_noise`` for inference: ``"random"``
-            (independent draws) or ``"sobol"`` (a scrambled Sobol' set per agent, so training's best-of-K sees the
-            stratified draws inference makes with ``latent.sample_noise = "sobol"``).
+            (independent draws), ``"sobol"`` (a scrambled Sobol' set per agent, so training's best-of-K sees the
+            stratified draws inference makes with ``latent.sample_noise = "sobol"``) or ``"quantile"`` (that set
+            with the fixed design along each agent's principal latent axis, as ``latent.sample_noise =
+            "quantile"`` draws; a single-Gaussian prior only).
         mode_weight: weight of the cross-entropy between the prior's mode weights and the variety term's
             winning mode (``latent.prior = "modes"`` only; MM-MLP's ``classification_weight``).
         mode_assignment: which mode c the mixture's KL bound ``KL(q || p_c) - log pi_c`` takes: ``"posterior"``
@@ -457,6 +459,10 @@ class ModelConfig:
             raise ValueError("latent.point_head trains on the variety term's samples: loss.variety_weight must be > 0")
         if self.loss.kl_free_bits > 0 and self.latent.prior == "modes":
             raise ValueError("loss.kl_free_bits needs a single-Gaussian prior (latent.prior 'standard' or 'history')")
+        if self.loss.variety_noise == "quantile" and self.latent.prior == "modes":
+            raise ValueError(
+                "loss.variety_noise = 'quantile' needs a single-Gaussian prior (latent.prior 'standard' or 'history')"
+            )
 
     # Derived switches: the variant is the single source of truth.
     @property

@@ -624,11 +624,15 @@ class SocialWaGDAT(nn.Module):
         if use_variety:
             k = cfg.loss.variety_samples
             comp = torch.arange(k, device=means_p.device) % c  # the modes in turn
-            if cfg.loss.variety_noise == "sobol":  # from torch's global generator, as randn is
+            if cfg.loss.variety_noise in ("sobol", "quantile"):  # from torch's global generator, as randn is
                 noise = sobol_normals((m, k, zdim), None, means_p.dtype).to(means_p.device)
             else:
                 noise = torch.randn(m, k, zdim, dtype=means_p.dtype, device=means_p.device)
-            z = torch.cat([z, reparameterize(means_p[:, comp], logvars_p[:, comp], noise)], dim=1)  # [M, 1+K, Z]
+            logvars_k = logvars_p[:, comp]  # [M, K, Z]
+            if cfg.loss.variety_noise == "quantile":  # the design inference's quantile noise puts on the same axis
+                with torch.no_grad():
+                    noise = with_quantile_axis(noise, self._principal_latent_axis(logvars_k))
+            z = torch.cat([z, reparameterize(means_p[:, comp], logvars_k, noise)], dim=1)  # [M, 1+K, Z]
 
         z_point = None
         if self.point_latent is not None:

@@ -910,6 +910,45 @@ def test_variety_noise_sobol_draws_the_training_samples_as_inference_does() -> N
         SocialWaGDAT.from_config({"loss": {"variety_noise": "halton"}}, EXTRA)
 
 
+def test_variety_noise_quantile_trains_on_the_design_inference_draws(monkeypatch) -> None:
+    """``loss.variety_noise = "quantile"``: the variety samples' noise is the Sobol' set of ``"sobol"`` (the same
+    seed) with each agent's principal latent axis set to the design, as ``latent.sample_noise = "quantile"`` draws."""
+    from wagdat import model as model_module
+    from wagdat.qmc import quantile_points
+
+    k = 8
+    sobol = _model(loss={"variety_samples": k, "variety_noise": "sobol"})
+    quantile = _model(loss={"variety_samples": k, "variety_noise": "quantile"})
+    zdim = quantile.config.latent.latent_dim
+    with torch.no_grad():  # axis 5 drives the decoder, for every agent
+        quantile.decoder.core.gru.weight_ih_l0[:, -zdim:].mul_(0.1)
+        quantile.decoder.core.gru.weight_ih_l0[:, -zdim + 5].mul_(50.0)
+    sobol.load_state_dict(quantile.state_dict())
+    drawn: list[torch.Tensor] = []
+    real = model_module.reparameterize
+    monkeypatch.setattr(model_module, "reparameterize", lambda m, lv, n: drawn.append(n) or real(m, lv, n))
+    batch = _batch()
+    variety = {}
+    for name, model in (("sobol", sobol), ("quantile", quantile)):
+        model.train()
+        torch.manual_seed(3)
+        drawn.clear()
+        terms = model.training_loss(batch)
+        terms["loss"].backward()
+        variety[name] = [n for n in drawn if n.dim() == 3 and n.shape[1] == k][0]
+        assert all(p.grad is not None for p in model.parameters() if p.requires_grad)
+        assert math.isfinite(float(terms["variety"].detach()))
+    plain, designed = variety["sobol"], variety["quantile"]
+    design = quantile_points(k).to(designed.dtype)
+    axes = [d for d in range(zdim) if d != 5]
+    for m in range(plain.shape[0]):
+        torch.testing.assert_close(designed[m, :, 5].sort().values, design, atol=0, rtol=0)
+        assert torch.equal(designed[m, :, 5].argsort(), plain[m, :, 5].argsort())  # paired as drawn
+        assert torch.equal(designed[m][:, axes], plain[m][:, axes])
+    with pytest.raises(UserError, match="single-Gaussian prior"):
+        SocialWaGDAT.from_config({"latent": {"prior": "modes"}, "loss": {"variety_noise": "quantile"}}, EXTRA)
+
+
 def test_unknown_checkpoint_version_is_a_clear_error(tmp_path) -> None:
     path = tmp_path / "m.pt"
     save_model(path, "wagdat", SocialWaGDAT.from_config({"variant": "T"}, EXTRA))
