@@ -297,18 +297,10 @@ class SocialWaGDAT(nn.Module):
         """The history encodings ``[B, N, D]``: the main one (under ``no_grad`` unless ``main_grad``) and, with
         ``point``, the single sample's (``latent.point_encoder``'s over the same features detached; else the main
         one detached; ``None`` without ``point``, so that K samples never run the point encoder)."""
-        states, mask, patches = inputs["history"], inputs["mask"], inputs["patches"]
-        assert states is not None and mask is not None
+        states, mask, origin, yaw = inputs["history"], inputs["mask"], inputs["origin"], inputs["yaw"]
+        assert states is not None and mask is not None and origin is not None and yaw is not None
         with torch.set_grad_enabled(main_grad and torch.is_grad_enabled()):
-            nodes = self.features.nodes(
-                states,
-                mask,
-                inputs["origin"],
-                inputs["yaw"],
-                patches if self.config.uses_context else None,
-                context_valid,
-            )
-            edge_sq, adjacency = self.features.edges(states, mask)
+            nodes, edge_sq, adjacency = self._graph(states, mask, origin, yaw, inputs["patches"], context_valid)
             v_h = self.history_encoder(nodes, mask, edge_sq, adjacency)
         if not point:
             return v_h, None
@@ -316,22 +308,22 @@ class SocialWaGDAT(nn.Module):
             return v_h, v_h.detach()
         return v_h, self.point_encoder(nodes.detach(), mask, edge_sq.detach(), adjacency)
 
-    def _encode(
+    def _graph(
         self,
-        encoder: GDATEncoder,
         states: Tensor,
         mask: Tensor,
         origin: Tensor,
         yaw: Tensor,
         patches: Tensor | None,
         context_valid: Tensor | None,
-    ) -> Tensor:
-        """``states [B, N, T, 4]`` (zeros where masked), ``mask [B, N, T]`` -> ``[B, N, D]``."""
+    ) -> tuple[Tensor, Tensor, Tensor]:
+        """A graph encoder's inputs from ``states [B, N, T, 4]`` (zeros where masked), ``mask [B, N, T]``: the node
+        features, the squared edge features and the adjacency."""
         nodes = self.features.nodes(
             states, mask, origin, yaw, patches if self.config.uses_context else None, context_valid
         )
         edge_sq, adjacency = self.features.edges(states, mask)
-        return encoder(nodes, mask, edge_sq, adjacency)
+        return nodes, edge_sq, adjacency
 
     # ------------------------------------------------------------------ decoding
     def _decode(
@@ -592,7 +584,8 @@ class SocialWaGDAT(nn.Module):
         ctx_valid = self._context_valid(batch, inputs["patches"])
         v_h_all, v_p_all = self._encode_history(inputs, ctx_valid, point=self.point_latent is not None)  # [B, N, D]
         fut_ctx_valid = self._context_valid(batch, batch.context_future)
-        v_f_all = self._encode(self.future_encoder, future, fmask, origin, yaw, batch.context_future, fut_ctx_valid)
+        f_nodes, f_edge_sq, f_adjacency = self._graph(future, fmask, origin, yaw, batch.context_future, fut_ctx_valid)
+        v_f_all = self.future_encoder(f_nodes, fmask, f_edge_sq, f_adjacency)  # [B, N, D]
 
         sel = has_future  # the M agents that have something to reconstruct
         v_h, v_f = v_h_all[sel], v_f_all[sel]  # [M, D]

@@ -572,17 +572,34 @@ def test_a_call_may_override_the_sample_selection_either_way() -> None:
         iid.predict(batch, 2, sample_select="nms")  # type: ignore[arg-type]
 
 
+def _drive_latent_axis(model: SocialWaGDAT, axis: int) -> None:
+    """Make latent ``axis`` the one that drives the decoder, for every agent (its input weights 500x the others')."""
+    zdim = model.config.latent.latent_dim
+    with torch.no_grad():
+        model.decoder.core.gru.weight_ih_l0[:, -zdim:].mul_(0.1)
+        model.decoder.core.gru.weight_ih_l0[:, -zdim + axis].mul_(50.0)
+
+
+def _assert_design_on_axis(plain: torch.Tensor, designed: torch.Tensor, axis: int) -> None:
+    """``designed [M, S, Z]`` is ``plain`` with column ``axis`` replaced by the S design points in its rank order."""
+    from wagdat.qmc import quantile_points
+
+    design = quantile_points(plain.shape[1]).to(designed.dtype)
+    others = [d for d in range(plain.shape[-1]) if d != axis]
+    for m in range(plain.shape[0]):
+        torch.testing.assert_close(designed[m, :, axis].sort().values, design, atol=0, rtol=0)
+        assert torch.equal(designed[m, :, axis].argsort(), plain[m, :, axis].argsort())  # paired as drawn
+        assert torch.equal(designed[m][:, others], plain[m][:, others])
+
+
 def test_quantile_noise_puts_the_design_on_each_agents_principal_latent_axis(monkeypatch) -> None:
     """``latent.sample_noise = "quantile"``: the Sobol' draws, with each agent's most decoder-sensitive latent axis
     (input weight norm x prior standard deviation) set to the fixed design; the other axes as drawn."""
     from wagdat import model as model_module
-    from wagdat.qmc import quantile_points
 
     sobol, quantile = _model(latent={"sample_noise": "sobol"}), _model(latent={"sample_noise": "quantile"})
     zdim = quantile.config.latent.latent_dim
-    with torch.no_grad():  # axis 5 drives the decoder, for every agent
-        quantile.decoder.core.gru.weight_ih_l0[:, -zdim:].mul_(0.1)
-        quantile.decoder.core.gru.weight_ih_l0[:, -zdim + 5].mul_(50.0)
+    _drive_latent_axis(quantile, 5)
     sobol.load_state_dict(quantile.state_dict())
     logvar = torch.zeros(3, 4, zdim)
     assert quantile._principal_latent_axis(logvar).tolist() == [5, 5, 5]
@@ -595,13 +612,8 @@ def test_quantile_noise_puts_the_design_on_each_agents_principal_latent_axis(mon
     a, b = _seeded(sobol, batch, k=8), _seeded(quantile, batch, k=8)
     plain, designed = drawn
     assert not torch.equal(a, b)
-    design = quantile_points(8).float()
-    axes = [d for d in range(zdim) if d != 5]
     assert plain.shape == designed.shape == (int(batch.agent_mask.sum()), 8, zdim)
-    for m in range(plain.shape[0]):
-        torch.testing.assert_close(designed[m, :, 5].sort().values, design, atol=0, rtol=0)
-        assert torch.equal(designed[m, :, 5].argsort(), plain[m, :, 5].argsort())  # paired as drawn
-        assert torch.equal(designed[m][:, axes], plain[m][:, axes])
+    _assert_design_on_axis(plain, designed, 5)
     torch.testing.assert_close(_seeded(quantile, batch, k=8), b, atol=0, rtol=0)  # reproducible with the seed
     with pytest.raises(UserError, match="single-Gaussian prior"):
         SocialWaGDAT.from_config({"latent": {"prior": "modes", "sample_noise": "quantile"}}, EXTRA)
@@ -914,15 +926,11 @@ def test_variety_noise_quantile_trains_on_the_design_inference_draws(monkeypatch
     """``loss.variety_noise = "quantile"``: the variety samples' noise is the Sobol' set of ``"sobol"`` (the same
     seed) with each agent's principal latent axis set to the design, as ``latent.sample_noise = "quantile"`` draws."""
     from wagdat import model as model_module
-    from wagdat.qmc import quantile_points
 
     k = 8
     sobol = _model(loss={"variety_samples": k, "variety_noise": "sobol"})
     quantile = _model(loss={"variety_samples": k, "variety_noise": "quantile"})
-    zdim = quantile.config.latent.latent_dim
-    with torch.no_grad():  # axis 5 drives the decoder, for every agent
-        quantile.decoder.core.gru.weight_ih_l0[:, -zdim:].mul_(0.1)
-        quantile.decoder.core.gru.weight_ih_l0[:, -zdim + 5].mul_(50.0)
+    _drive_latent_axis(quantile, 5)
     sobol.load_state_dict(quantile.state_dict())
     drawn: list[torch.Tensor] = []
     real = model_module.reparameterize
@@ -938,13 +946,7 @@ def test_variety_noise_quantile_trains_on_the_design_inference_draws(monkeypatch
         variety[name] = [n for n in drawn if n.dim() == 3 and n.shape[1] == k][0]
         assert all(p.grad is not None for p in model.parameters() if p.requires_grad)
         assert math.isfinite(float(terms["variety"].detach()))
-    plain, designed = variety["sobol"], variety["quantile"]
-    design = quantile_points(k).to(designed.dtype)
-    axes = [d for d in range(zdim) if d != 5]
-    for m in range(plain.shape[0]):
-        torch.testing.assert_close(designed[m, :, 5].sort().values, design, atol=0, rtol=0)
-        assert torch.equal(designed[m, :, 5].argsort(), plain[m, :, 5].argsort())  # paired as drawn
-        assert torch.equal(designed[m][:, axes], plain[m][:, axes])
+    _assert_design_on_axis(variety["sobol"], variety["quantile"], 5)
     with pytest.raises(UserError, match="single-Gaussian prior"):
         SocialWaGDAT.from_config({"latent": {"prior": "modes"}, "loss": {"variety_noise": "quantile"}}, EXTRA)
 
