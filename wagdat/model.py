@@ -23,7 +23,7 @@ from __future__ import annotations
 import copy
 import logging
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import torch
 import torch.nn.functional as F
@@ -71,6 +71,16 @@ def _weighted_poses(poses: Tensor, weights: Tensor) -> Tensor:
     xy = (w[..., None] * poses[..., :2]).sum(1)  # [M, T, 2]
     psi = torch.atan2((w * torch.sin(poses[..., 2])).sum(1), (w * torch.cos(poses[..., 2])).sum(1))  # [M, T]
     return torch.cat([xy, psi[..., None]], dim=-1)[:, None]
+
+
+class _HistoryInputs(NamedTuple):
+    """``SocialWaGDAT._history_inputs``: the history fitted to ``info.history_steps``, zeros where masked."""
+
+    history: Tensor  # [B, N, T_h, 4]
+    mask: Tensor  # [B, N, T_h] bool, padding agents masked
+    origin: Tensor  # [B, N, 2]: each agent's t0 position (0 for padding)
+    yaw: Tensor  # [B, N]: its t0 heading
+    patches: Tensor | None  # the context patches fitted to the same steps, if the batch has them
 
 
 @register_model("wagdat")
@@ -159,7 +169,7 @@ class SocialWaGDAT(nn.Module):
             mlp(d_h, lat.encoder_hidden, lat.prior_modes + 1, lat.encoder_layers, slope) if lat.point_head else None
         )
         if config.decoder_kind == "bicycle":
-            self.decoder: nn.Module = BicycleDecoder(
+            self.decoder: BicycleDecoder | DisplacementDecoder = BicycleDecoder(
                 d_h + lat.latent_dim,
                 dec.hidden,
                 dec.input_every_step,
@@ -267,7 +277,7 @@ class SocialWaGDAT(nn.Module):
         return {"history": self.history_encoder.last_attention, "future": self.future_encoder.last_attention}
 
     # ------------------------------------------------------------------ encoding
-    def _history_inputs(self, batch: SceneBatch) -> dict[str, Tensor | None]:
+    def _history_inputs(self, batch: SceneBatch) -> _HistoryInputs:
         """Sanitised history tensors fitted to ``info.history_steps`` and each agent's t0 pose."""
         steps = self.info.history_steps
         history, hmask = _fit_history(batch.history, batch.history_mask, steps)
@@ -278,7 +288,7 @@ class SocialWaGDAT(nn.Module):
         history = torch.where(mask[..., None], history, torch.zeros_like(history))  # garbage in padding -> 0
         origin = torch.where(agent[..., None], history[:, :, -1, XY], torch.zeros_like(history[:, :, -1, XY]))
         yaw = torch.where(agent, history[:, :, -1, HEADING], torch.zeros_like(history[:, :, -1, HEADING]))
-        return {"history": history, "mask": mask, "origin": origin, "yaw": yaw, "patches": patches}
+        return _HistoryInputs(history, mask, origin, yaw, patches)
 
     def _context_valid(self, batch: SceneBatch, patches: Tensor | None) -> Tensor | None:
         if patches is None or not self.config.uses_context:
@@ -289,7 +299,7 @@ class SocialWaGDAT(nn.Module):
 
     def _encode_history(
         self,
-        inputs: dict[str, Tensor | None],
+        inputs: _HistoryInputs,
         context_valid: Tensor | None,
         main_grad: bool = True,
         point: bool = True,
@@ -297,10 +307,9 @@ class SocialWaGDAT(nn.Module):
         """The history encodings ``[B, N, D]``: the main one (under ``no_grad`` unless ``main_grad``) and, with
         ``point``, the single sample's (``latent.point_encoder``'s over the same features detached; else the main
         one detached; ``None`` without ``point``, so that K samples never run the point encoder)."""
-        states, mask, origin, yaw = inputs["history"], inputs["mask"], inputs["origin"], inputs["yaw"]
-        assert states is not None and mask is not None and origin is not None and yaw is not None
+        states, mask, origin, yaw, patches = inputs
         with torch.set_grad_enabled(main_grad and torch.is_grad_enabled()):
-            nodes, edge_sq, adjacency = self._graph(states, mask, origin, yaw, inputs["patches"], context_valid)
+            nodes, edge_sq, adjacency = self._graph(states, mask, origin, yaw, patches, context_valid)
             v_h = self.history_encoder(nodes, mask, edge_sq, adjacency)
         if not point:
             return v_h, None
@@ -360,11 +369,10 @@ class SocialWaGDAT(nn.Module):
         return poses.view(m, k, steps, POSE_DIM)
 
     def _agent_dynamics(
-        self, batch: SceneBatch, inputs: dict[str, Tensor | None], agent: Tensor
+        self, batch: SceneBatch, inputs: _HistoryInputs, agent: Tensor
     ) -> tuple[Tensor, Tensor, tuple[Tensor, Tensor]]:
         """``speed0, delta0, (l_f, l_r)`` of the M real agents ([M] each; see ``DecoderConfig.reference_point``)."""
-        history, mask = inputs["history"], inputs["mask"]
-        assert history is not None and mask is not None
+        history, mask = inputs.history, inputs.mask
         dec = self.config.decoder
         speed0 = history[:, :, -1, SPEED][agent].clamp_min(0.0)
         length = batch.length[agent].to(speed0.dtype)
@@ -431,13 +439,13 @@ class SocialWaGDAT(nn.Module):
             out = batch.history.new_zeros(b, n, num_samples, steps, POSE_DIM)
             if not bool(agent.any()):
                 return out
-            ctx_valid = self._context_valid(batch, inputs["patches"])
+            ctx_valid = self._context_valid(batch, inputs.patches)
             v_h_all, v_p_all = self._encode_history(inputs, ctx_valid, point=mode == "mean")
             v_h = v_h_all[agent]  # [M, D]
             means, logvars, logits = self._prior(v_h)
             m, c, zdim = means.shape
             speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
-            origin, yaw = inputs["origin"][agent], inputs["yaw"][agent]  # [M, 2], [M]
+            origin, yaw = inputs.origin[agent], inputs.yaw[agent]  # [M, 2], [M]
             if mode == "mean" and self.point_head is not None:
                 local = self._point_prediction(v_h, means, speed0, delta0, axles, steps).expand(-1, num_samples, -1, -1)
                 return self._to_world(out, agent, local, origin, yaw)
@@ -488,7 +496,8 @@ class SocialWaGDAT(nn.Module):
         the largest of the decoder's input weights on that axis (the column norm) times the prior's standard
         deviation along it (the quantile noise puts its design there)."""
         zdim = logvar.shape[-1]
-        weights = self.decoder.core.gru.weight_ih_l0[:, -zdim:].norm(dim=0)  # [Z]: z enters the GRU's first step
+        # [Z]: the GRU's input weights on z, which enters at its first step
+        weights = self.decoder.core.gru.get_parameter("weight_ih_l0")[:, -zdim:].norm(dim=0)
         return (weights * (0.5 * logvar[:, 0]).exp()).argmax(dim=-1)
 
     @property
@@ -580,8 +589,8 @@ class SocialWaGDAT(nn.Module):
             return dict.fromkeys(keys, zero)
         future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
         steps = future.shape[2]
-        origin, yaw = inputs["origin"], inputs["yaw"]
-        ctx_valid = self._context_valid(batch, inputs["patches"])
+        origin, yaw = inputs.origin, inputs.yaw
+        ctx_valid = self._context_valid(batch, inputs.patches)
         v_h_all, v_p_all = self._encode_history(inputs, ctx_valid, point=self.point_latent is not None)  # [B, N, D]
         fut_ctx_valid = self._context_valid(batch, batch.context_future)
         f_nodes, f_edge_sq, f_adjacency = self._graph(future, fmask, origin, yaw, batch.context_future, fut_ctx_valid)
@@ -713,10 +722,10 @@ class SocialWaGDAT(nn.Module):
             return {"loss": zero, "point": zero}
         future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
         steps = future.shape[2]
-        origin, yaw = inputs["origin"], inputs["yaw"]
+        origin, yaw = inputs.origin, inputs.yaw
         # the main encoding, the prior and the initial dynamics under no_grad: what training_loss detaches for this
         # term, and the frozen rest
-        v_h_all, v_p_all = self._encode_history(inputs, self._context_valid(batch, inputs["patches"]), False)
+        v_h_all, v_p_all = self._encode_history(inputs, self._context_valid(batch, inputs.patches), False)
         assert v_p_all is not None
         v_p = v_p_all[sel]  # [M, D]
         with torch.no_grad():
