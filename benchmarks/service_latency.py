@@ -6,8 +6,11 @@
 Starts ``wagdat serve`` as a subprocess (twice: dynamic batching on, then off), then measures:
 
 1. one request of one scene with 32 vehicles, K = 20, sent one after another: p50 and p99 latency over HTTP,
-   and the ratio of the p50 to the in-process forward pass (``Predictor.predict`` on the same converted batch,
-   in this process, same torch threads) measured in the same run;
+   the service's own time (``Server-Timing``), and the ratio of the p50 to the in-process forward pass
+   (``Predictor.predict`` on the same converted batch, in this process, same torch threads). The two alternate,
+   one request then one forward pass, while the server is idle between its requests: a ratio of two phases run
+   one after the other moved with the machine's speed between them (1.22 / 1.50 / 1.31 in three runs of
+   session 25);
 2. 16 concurrent clients sending that request for ``--duration`` seconds: agents predicted per second, with and
    without dynamic batching;
 3. an open-loop load of 4x the sustainable request rate (the batched throughput of step 2) for
@@ -30,6 +33,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -107,7 +111,8 @@ def stop_server(proc: subprocess.Popen[bytes]) -> int:
         return proc.wait()
 
 
-def in_process_forward_ms(model_dir: Path, model: str, payload: dict[str, Any], threads: int, n: int) -> float:
+def in_process_forward(model_dir: Path, model: str, payload: dict[str, Any], threads: int) -> Callable[[], float]:
+    """A function that runs the service's forward pass on ``payload`` in this process and returns its ms."""
     from service.convert import scenes_to_batch
     from service.registry import load_registry
     from service.schemas import PredictRequest
@@ -116,26 +121,36 @@ def in_process_forward_ms(model_dir: Path, model: str, payload: dict[str, Any], 
     served = load_registry(model_dir, True, model).models[model]
     req = PredictRequest.model_validate(payload)
     conv = scenes_to_batch(req.scenes, served.info, served.context_maps, served.patch_spec)
-    times = []
-    with torch.inference_mode():
-        for i in range(n + 3):
+
+    def forward() -> float:
+        with torch.inference_mode():
             start = time.perf_counter()
             served.predictor.predict(conv.batch, req.num_samples, horizon_steps=served.info.horizon_steps)
-            if i >= 3:
-                times.append((time.perf_counter() - start) * 1000)
-    return statistics.median(times)
+            return (time.perf_counter() - start) * 1000
+
+    return forward
 
 
-def sequential_latency_ms(url: str, payload: dict[str, Any], n: int) -> list[float]:
-    out = []
+def interleaved_latency_ms(
+    url: str, payload: dict[str, Any], forward: Callable[[], float], n: int
+) -> tuple[list[float], list[float], list[float]]:
+    """``n`` sequential requests alternating with ``n`` in-process forward passes (after 3 of each to warm up):
+    the requests' latency at the client, their ``Server-Timing``, and the forward passes' times, in ms."""
+    http, server, fwd = [], [], []
     with httpx.Client(timeout=60) as c:
-        for _ in range(3):
-            c.post(f"{url}/predict", json=payload).raise_for_status()
-        for _ in range(n):
+        for i in range(n + 3):
             start = time.perf_counter()
-            c.post(f"{url}/predict", json=payload).raise_for_status()
-            out.append((time.perf_counter() - start) * 1000)
-    return out
+            response = c.post(f"{url}/predict", json=payload)
+            elapsed = (time.perf_counter() - start) * 1000
+            response.raise_for_status()
+            own = server_ms(response)
+            forward_ms = forward()
+            if i >= 3:
+                http.append(elapsed)
+                fwd.append(forward_ms)
+                if own is not None:
+                    server.append(own)
+    return http, server, fwd
 
 
 async def closed_loop(url: str, payload: dict[str, Any], clients: int, duration: float) -> tuple[float, float]:
@@ -243,12 +258,13 @@ def main() -> None:
             model_dir, batching=True, threads=args.threads, log=tmp / "on.log", max_queue=args.max_queue
         )
         try:
-            lat = sequential_latency_ms(url, payload, args.requests)
-            forward = in_process_forward_ms(model_dir, args.model, payload, args.threads, min(args.requests, 30))
-            p50, p99 = percentile(lat, 50), percentile(lat, 99)
+            forward_fn = in_process_forward(model_dir, args.model, payload, args.threads)
+            lat, own, fwd = interleaved_latency_ms(url, payload, forward_fn, args.requests)
+            p50, p99, forward = percentile(lat, 50), percentile(lat, 99), statistics.median(fwd)
             rows += [
                 ("1 scene x 32 vehicles, K=20: HTTP p50 / p99", f"{p50:.1f} ms / {p99:.1f} ms"),
-                ("in-process forward pass (median)", f"{forward:.1f} ms"),
+                ("the service's own time p50 (Server-Timing)", f"{percentile(own, 50):.1f} ms" if own else "-"),
+                ("in-process forward pass (median, alternating)", f"{forward:.1f} ms"),
                 ("p50 / forward ratio (target <= 1.3)", f"{p50 / forward:.2f}"),
             ]
             rps_on, aps_on = asyncio.run(closed_loop(url, payload, args.clients, args.duration))
