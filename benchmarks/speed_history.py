@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -63,6 +62,11 @@ def speed_features(speeds: np.ndarray, points: int) -> np.ndarray:
     return np.column_stack([s, s**2, s * s[:, -1:], np.ones(len(s))])
 
 
+def speed_probe(points: int) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+    """The features of the last ``points`` speeds alone (the lengths ignored)."""
+    return lambda speeds, _lengths: speed_features(speeds, points)
+
+
 def class_features(speeds: np.ndarray, lengths: np.ndarray, classes: np.ndarray, points: int) -> np.ndarray:
     onehot = (lengths[:, None] == classes[None]).astype(float)  # [W, C]
     last = speeds[:, -1:]
@@ -83,7 +87,7 @@ def network_row(fit: list[Tracks], test: list[Tracks], horizon_s: float) -> tupl
     short = round(1.5 / dt) + 1  # the datasets' 4 points
     size_classes, exact = np.unique(rounded(l_fit)), np.unique(l_fit)
     probes: list[Callable[[np.ndarray, np.ndarray], np.ndarray]] = [
-        *(partial(lambda s, _l, points: speed_features(s, points), points=round(sec / dt) + 1) for sec in (1.5, 4, 8)),
+        *(speed_probe(round(seconds / dt) + 1) for seconds in (1.5, 4, 8)),
         lambda s, lengths: class_features(s, rounded(lengths), size_classes, short),
         lambda s, lengths: class_features(s, lengths, exact, short),
     ]
