@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import typer
@@ -36,6 +37,11 @@ def build(
     out: Path = typer.Option(..., "--out", help="Dataset folder."),
     split: str = typer.Option("blocks", "--split", help="blocks (60 s time blocks 7/1/2) or seeds."),
     kind: str = typer.Option("vehicles", "--kind", help="Window spec: vehicles or pedestrians."),
+    history_steps: int | None = typer.Option(
+        None,
+        "--history-steps",
+        help="Observed steps per window, t0 included (default: the window spec's, 4 for vehicles, 8 for pedestrians).",
+    ),
 ) -> None:
     """Build a dataset folder (splits, scenes, context maps) from recorded tracks."""
     from wagdat.data.build import build_dataset
@@ -58,6 +64,10 @@ def build(
     if not files:
         raise UserError("--tracks: no .npz tracks files found")
     spec = WindowSpec.vehicles() if kind == "vehicles" else WindowSpec.pedestrians()
+    if history_steps is not None:
+        if history_steps < spec.min_history_steps:
+            raise UserError(f"--history-steps: at least {spec.min_history_steps}, got {history_steps}")
+        spec = dataclasses.replace(spec, history_steps=history_steps)
     meta = build_dataset([load_tracks(f) for f in files], out, spec, SplitSpec(mode=split))
     for name, s in meta["splits"].items():
         typer.echo(f"{name}: {s['scenes']} scenes, {s['agents']} agents, {s['excluded_agents']} excluded")

@@ -90,3 +90,42 @@ def test_cli_build_from_tracks_files(tmp_path, capsys) -> None:
         main(["data", "build", "--tracks", str(tmp_path / "bad.npz"), "--out", str(tmp_path / "ds2")])
     assert exc.value.code == 2 and "bad.npz" in capsys.readouterr().err
     assert not (tmp_path / "ds2").exists()
+
+
+def test_cli_build_takes_the_history_length(tmp_path, capsys) -> None:
+    from wagdat.cli import main
+    from wagdat.data.tracks import save_tracks
+
+    for t in _recordings()[:2]:
+        save_tracks(t, tmp_path / "tracks" / f"{t.source}_seed{t.meta['seed']}.npz")
+    with pytest.raises(SystemExit) as exc:
+        main(
+            [
+                "data",
+                "build",
+                "--tracks",
+                str(tmp_path / "tracks"),
+                "--out",
+                str(tmp_path / "ds"),
+                "--history-steps",
+                "6",
+            ]
+        )
+    assert exc.value.code == 0
+    splits, _, meta = load_dataset_dir(tmp_path / "ds")
+    assert meta["window_spec"]["history_steps"] == 6 and splits["train"].history.shape[1] == 6
+    with pytest.raises(SystemExit) as exc:
+        main(
+            [
+                "data",
+                "build",
+                "--tracks",
+                str(tmp_path / "tracks"),
+                "--out",
+                str(tmp_path / "ds1"),
+                "--history-steps",
+                "1",
+            ]
+        )
+    assert exc.value.code == 2 and "--history-steps" in capsys.readouterr().err
+    assert not (tmp_path / "ds1").exists()
