@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -75,57 +76,36 @@ def test_seed_split_builds(tmp_path) -> None:
     assert set(splits["train"].seed.tolist()) == {2, 3, 4} and meta["split_spec"]["mode"] == "seeds"
 
 
-def test_cli_build_from_tracks_files(tmp_path, capsys) -> None:
+def _cli_build(tracks: Path, out: Path, *extra: str) -> int:
+    """``wagdat data build --tracks TRACKS --out OUT EXTRA...``'s exit code."""
     from wagdat.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["data", "build", "--tracks", str(tracks), "--out", str(out), *extra])
+    return int(exc.value.code or 0)
+
+
+def _saved_recordings(folder: Path) -> Path:
     from wagdat.data.tracks import save_tracks
 
     for t in _recordings()[:2]:
-        save_tracks(t, tmp_path / "tracks" / f"{t.source}_seed{t.meta['seed']}.npz")
-    with pytest.raises(SystemExit) as exc:
-        main(["data", "build", "--tracks", str(tmp_path / "tracks"), "--out", str(tmp_path / "ds")])
-    assert exc.value.code == 0
+        save_tracks(t, folder / f"{t.source}_seed{t.meta['seed']}.npz")
+    return folder
+
+
+def test_cli_build_from_tracks_files(tmp_path, capsys) -> None:
+    tracks = _saved_recordings(tmp_path / "tracks")
+    assert _cli_build(tracks, tmp_path / "ds") == 0
     assert "train:" in capsys.readouterr().out and (tmp_path / "ds" / "meta.json").is_file()
     (tmp_path / "bad.npz").write_bytes(b"junk")
-    with pytest.raises(SystemExit) as exc:
-        main(["data", "build", "--tracks", str(tmp_path / "bad.npz"), "--out", str(tmp_path / "ds2")])
-    assert exc.value.code == 2 and "bad.npz" in capsys.readouterr().err
+    assert _cli_build(tmp_path / "bad.npz", tmp_path / "ds2") == 2 and "bad.npz" in capsys.readouterr().err
     assert not (tmp_path / "ds2").exists()
 
 
 def test_cli_build_takes_the_history_length(tmp_path, capsys) -> None:
-    from wagdat.cli import main
-    from wagdat.data.tracks import save_tracks
-
-    for t in _recordings()[:2]:
-        save_tracks(t, tmp_path / "tracks" / f"{t.source}_seed{t.meta['seed']}.npz")
-    with pytest.raises(SystemExit) as exc:
-        main(
-            [
-                "data",
-                "build",
-                "--tracks",
-                str(tmp_path / "tracks"),
-                "--out",
-                str(tmp_path / "ds"),
-                "--history-steps",
-                "6",
-            ]
-        )
-    assert exc.value.code == 0
+    tracks = _saved_recordings(tmp_path / "tracks")
+    assert _cli_build(tracks, tmp_path / "ds", "--history-steps", "6") == 0
     splits, _, meta = load_dataset_dir(tmp_path / "ds")
     assert meta["window_spec"]["history_steps"] == 6 and splits["train"].history.shape[1] == 6
-    with pytest.raises(SystemExit) as exc:
-        main(
-            [
-                "data",
-                "build",
-                "--tracks",
-                str(tmp_path / "tracks"),
-                "--out",
-                str(tmp_path / "ds1"),
-                "--history-steps",
-                "1",
-            ]
-        )
-    assert exc.value.code == 2 and "--history-steps" in capsys.readouterr().err
-    assert not (tmp_path / "ds1").exists()
+    assert _cli_build(tracks, tmp_path / "ds1", "--history-steps", "1") == 2
+    assert "--history-steps" in capsys.readouterr().err and not (tmp_path / "ds1").exists()
