@@ -14,6 +14,7 @@ from pathlib import Path
 
 import typer
 
+from wagdat.data.commands import HISTORY_STEPS_HELP, window_spec
 from wagdat.errors import UserError
 
 logger = logging.getLogger(__name__)
@@ -111,6 +112,7 @@ def data_sumo(
     dt: float = typer.Option(0.5, "--dt", help="Seconds between recorded frames (a multiple of SUMO's 0.1 s step)."),
     warmup: float = typer.Option(90.0, "--warmup", help="Simulated seconds before recording starts."),
     out: Path = typer.Option(..., "--out", help="Output folder: OUT/tracks/*.npz, then the dataset files."),
+    history_steps: int | None = typer.Option(None, "--history-steps", help=HISTORY_STEPS_HELP),
 ) -> None:
     """Record SUMO traffic (scenarios, or one --net-file, x seeds) with libsumo and build the dataset from it.
 
@@ -141,6 +143,7 @@ def data_sumo(
     if warmup < 0:
         raise UserError(f"--warmup must be >= 0, got {warmup:g}")
     steps_per_frame(dt, 0.1)
+    spec = window_spec("vehicles", history_steps)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out: {out} exists and is not a folder")
     if route_file is not None:
@@ -191,10 +194,9 @@ def data_sumo(
         )
 
     from wagdat.data.build import build_dataset
-    from wagdat.data.scenes import WindowSpec
     from wagdat.data.tracks import load_tracks
 
-    summary = build_dataset([load_tracks(results[r][0]) for r in runs], out, WindowSpec.vehicles())
+    summary = build_dataset([load_tracks(results[r][0]) for r in runs], out, spec)
     for split, s in summary.get("splits", {}).items():
         typer.echo(f"{split}: {s.get('scenes')} scenes, {s.get('agents')} agents")
 

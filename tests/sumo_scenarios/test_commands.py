@@ -35,6 +35,9 @@ def test_unknown_scenario_exits_2_without_output(tmp_path: Path, capsys: pytest.
     assert not out_dir.exists()
     assert _run(["data", "sumo", "--scenario", "roundabout", "--dt", "0.25", "--out", str(out_dir)]) == 2
     assert not out_dir.exists()
+    capsys.readouterr()
+    assert _run(["data", "sumo", "--scenario", "roundabout", "--history-steps", "1", "--out", str(out_dir)]) == 2
+    assert "--history-steps" in capsys.readouterr().err and not out_dir.exists()
     assert _run(["scenarios", "build", "--name", "mountain"]) == 2
 
 

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
 from wagdat.errors import UserError
+
+if TYPE_CHECKING:
+    from wagdat.data.scenes import WindowSpec
 
 
 def eth_ucy(
@@ -32,25 +36,42 @@ def eth_ucy(
         )
 
 
+HISTORY_STEPS_HELP = (
+    "Observed steps per window, t0 included (default: the window spec's, 4 for vehicles, 8 for pedestrians)."
+)
+
+
+def window_spec(kind: str, history_steps: int | None) -> WindowSpec:
+    """The ``vehicles`` or ``pedestrians`` window spec, with ``history_steps`` observed steps where given.
+
+    Raises:
+        UserError: an unknown kind, or fewer history steps than the spec's minimum of observed steps.
+    """
+    from wagdat.data.scenes import WindowSpec
+
+    if kind not in ("vehicles", "pedestrians"):
+        raise UserError(f"--kind: unknown window spec {kind!r} (expected vehicles or pedestrians)")
+    spec = WindowSpec.vehicles() if kind == "vehicles" else WindowSpec.pedestrians()
+    if history_steps is None:
+        return spec
+    if history_steps < spec.min_history_steps:
+        raise UserError(f"--history-steps: at least {spec.min_history_steps}, got {history_steps}")
+    return dataclasses.replace(spec, history_steps=history_steps)
+
+
 def build(
     tracks: list[Path] = typer.Option(..., "--tracks", help="Tracks files (.npz) or folders of them; repeatable."),
     out: Path = typer.Option(..., "--out", help="Dataset folder."),
     split: str = typer.Option("blocks", "--split", help="blocks (60 s time blocks 7/1/2) or seeds."),
     kind: str = typer.Option("vehicles", "--kind", help="Window spec: vehicles or pedestrians."),
-    history_steps: int | None = typer.Option(
-        None,
-        "--history-steps",
-        help="Observed steps per window, t0 included (default: the window spec's, 4 for vehicles, 8 for pedestrians).",
-    ),
+    history_steps: int | None = typer.Option(None, "--history-steps", help=HISTORY_STEPS_HELP),
 ) -> None:
     """Build a dataset folder (splits, scenes, context maps) from recorded tracks."""
     from wagdat.data.build import build_dataset
-    from wagdat.data.scenes import WindowSpec
     from wagdat.data.splits import SplitSpec
     from wagdat.data.tracks import load_tracks
 
-    if kind not in ("vehicles", "pedestrians"):
-        raise UserError(f"--kind: unknown window spec {kind!r} (expected vehicles or pedestrians)")
+    window_spec(kind, history_steps)  # a bad --kind or --history-steps fails before any file is read
     if split not in ("blocks", "seeds"):
         raise UserError(f"--split: unknown split mode {split!r} (expected blocks or seeds)")
     files: list[Path] = []
@@ -63,11 +84,7 @@ def build(
             raise UserError(f"--tracks: {p} not found")
     if not files:
         raise UserError("--tracks: no .npz tracks files found")
-    spec = WindowSpec.vehicles() if kind == "vehicles" else WindowSpec.pedestrians()
-    if history_steps is not None:
-        if history_steps < spec.min_history_steps:
-            raise UserError(f"--history-steps: at least {spec.min_history_steps}, got {history_steps}")
-        spec = dataclasses.replace(spec, history_steps=history_steps)
+    spec = window_spec(kind, history_steps)
     meta = build_dataset([load_tracks(f) for f in files], out, spec, SplitSpec(mode=split))
     for name, s in meta["splits"].items():
         typer.echo(f"{name}: {s['scenes']} scenes, {s['agents']} agents, {s['excluded_agents']} excluded")
