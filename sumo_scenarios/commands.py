@@ -109,7 +109,9 @@ def data_sumo(
     seed: int = typer.Option(1, "--seed", help="First seed."),
     seeds: int = typer.Option(1, "--seeds", help="Number of seeds: seed, seed+1, ..."),
     jobs: int = typer.Option(1, "--jobs", help="Parallel processes (libsumo runs one simulation per process)."),
-    dt: float = typer.Option(0.5, "--dt", help="Seconds between recorded frames (a multiple of SUMO's 0.1 s step)."),
+    dt: float = typer.Option(
+        0.5, "--dt", help="Seconds between recorded frames: the vehicle dataset's 0.5 s (checked before recording)."
+    ),
     warmup: float = typer.Option(90.0, "--warmup", help="Simulated seconds before recording starts."),
     out: Path = typer.Option(..., "--out", help="Output folder: OUT/tracks/*.npz, then the dataset files."),
     history_steps: int | None = typer.Option(None, "--history-steps", help=HISTORY_STEPS_HELP),
@@ -144,6 +146,10 @@ def data_sumo(
         raise UserError(f"--warmup must be >= 0, got {warmup:g}")
     steps_per_frame(dt, 0.1)
     spec = window_spec("vehicles", history_steps)
+    if abs(dt - spec.dt) > 1e-9:  # the dataset's windows need the recording's frames at their spacing
+        raise UserError(
+            f"--dt {dt:g} s: the vehicle dataset's windows are {spec.dt:g} s apart; record at --dt {spec.dt:g}"
+        )
     if out.exists() and not out.is_dir():
         raise UserError(f"--out: {out} exists and is not a folder")
     if route_file is not None:

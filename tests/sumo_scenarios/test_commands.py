@@ -38,6 +38,8 @@ def test_unknown_scenario_exits_2_without_output(tmp_path: Path, capsys: pytest.
     capsys.readouterr()
     assert _run(["data", "sumo", "--scenario", "roundabout", "--history-steps", "1", "--out", str(out_dir)]) == 2
     assert "--history-steps" in capsys.readouterr().err and not out_dir.exists()
+    assert _run(["data", "sumo", "--scenario", "roundabout", "--dt", "0.2", "--out", str(out_dir)]) == 2
+    assert "--dt 0.2 s" in capsys.readouterr().err and not out_dir.exists()  # refused before recording
     assert _run(["scenarios", "build", "--name", "mountain"]) == 2
 
 
