@@ -71,7 +71,7 @@ def build(
     from wagdat.data.splits import SplitSpec
     from wagdat.data.tracks import load_tracks
 
-    window_spec(kind, history_steps)  # a bad --kind or --history-steps fails before any file is read
+    spec = window_spec(kind, history_steps)  # a bad --kind or --history-steps fails before any file is read
     if split not in ("blocks", "seeds"):
         raise UserError(f"--split: unknown split mode {split!r} (expected blocks or seeds)")
     files: list[Path] = []
@@ -84,7 +84,6 @@ def build(
             raise UserError(f"--tracks: {p} not found")
     if not files:
         raise UserError("--tracks: no .npz tracks files found")
-    spec = window_spec(kind, history_steps)
     meta = build_dataset([load_tracks(f) for f in files], out, spec, SplitSpec(mode=split))
     for name, s in meta["splits"].items():
         typer.echo(f"{name}: {s['scenes']} scenes, {s['agents']} agents, {s['excluded_agents']} excluded")
