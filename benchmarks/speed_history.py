@@ -26,6 +26,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from wagdat.data.tracks import Tracks, load_tracks
 
@@ -35,21 +36,21 @@ MAX_HISTORY_S = 8.0
 def windows(tracks: Tracks, history: int, horizon: int, stride: int = 2) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Speeds ``[W, history + 1]`` (oldest first, the last at t0), the distance driven over the next ``horizon``
     steps ``[W]`` and the vehicle's length ``[W]``, for every ``stride``-th step with all of them recorded."""
-    speeds, driven, lengths = [], [], []
+    span = history + horizon + 1
+    speeds, driven, lengths = [np.zeros((0, history + 1))], [np.zeros(0)], [np.zeros(0)]
     order = np.lexsort((tracks.frame, tracks.agent))
     agent, frame, speed = tracks.agent[order], tracks.frame[order], tracks.speed[order]
     starts = np.flatnonzero(np.r_[True, agent[1:] != agent[:-1]])
     for lo, hi in zip(starts, np.r_[starts[1:], len(agent)], strict=True):
-        f, s = frame[lo:hi], speed[lo:hi]
-        for t in range(history, len(s) - horizon, stride):
-            if f[t + horizon] - f[t - history] != horizon + history:  # a gap in the record
-                continue
-            speeds.append(s[t - history : t + 1])
-            driven.append(s[t + 1 : t + horizon + 1].sum() * tracks.dt)
-            lengths.append(tracks.length[agent[lo]])
-    if not speeds:
-        return np.zeros((0, history + 1)), np.zeros(0), np.zeros(0)
-    return np.array(speeds), np.array(driven), np.array(lengths)
+        if hi - lo < span:
+            continue
+        s = sliding_window_view(speed[lo:hi], span)[::stride]  # [W, span]
+        f = sliding_window_view(frame[lo:hi], span)[::stride]
+        s = s[f[:, -1] - f[:, 0] == span - 1]  # no gap in the record
+        speeds.append(s[:, : history + 1])
+        driven.append(s[:, history + 1 :].sum(-1) * tracks.dt)
+        lengths.append(np.full(len(s), tracks.length[agent[lo]]))
+    return np.concatenate(speeds), np.concatenate(driven), np.concatenate(lengths)
 
 
 def rounded(lengths: np.ndarray) -> np.ndarray:
