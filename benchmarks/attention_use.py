@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
                     self_weight[r].append(torch.diagonal(alpha, dim1=-2, dim2=-1)[rows])
                     equal_share[r].append(1.0 / size[rows].to(alpha.dtype))
                 weights = encoder.last_attention["temporal"]  # [B, N, H_t, T]
-                steps = model._history_inputs(batch)["mask"]  # [B, N, T]
+                steps = model._history_inputs(batch).mask  # [B, N, T]
                 t_support = steps[:, :, None, :].expand_as(weights)
                 ent, size = row_entropy(weights, t_support)
                 temporal.append(ent[size >= 2])

@@ -6,11 +6,12 @@ by L-BFGS, starting from the checkpoint's own initial state (speed, the steering
 difference implies, axles), with the checkpoint's decoder bounds or the ones given. The script prints, per band of
 that initial steering angle, the fitted sequence's ADE over the first ``--fit-steps`` steps (the steps it was
 fitted to) beside the checkpoint's and MM-MLP's minADE_K over the same steps. ``--free-initial-steer`` fits the
-initial steering angle too: what a perfect initial estimate would give.
+initial steering angle too: what a perfect initial estimate would give; ``--yaw-rate`` starts the fit from another
+estimate of the initial yaw rate than the model's last heading difference (the bands stay the model's).
 
     python benchmarks/bicycle_fit.py [--checkpoint models/wagdat.pt] [--mm-mlp models/mm-mlp.pt] \
         [--dataset data/sumo] [--network roundabout] [--scenes 24] [--fit-steps 2] [--free-initial-steer] \
-        [--max-lateral-accel 8] [--max-steer-rate 2] [--max-yaw-rate 1]
+        [--max-lateral-accel 8] [--max-steer-rate 2] [--max-yaw-rate 1] [--yaw-rate last|quadratic|heading]
 
 The fit is a non-convex optimisation: over the full horizon (``--fit-steps 10``) L-BFGS can stall, so read those
 figures as upper bounds of the floor.
@@ -24,9 +25,10 @@ import torch
 
 from wagdat import metrics
 from wagdat.checkpoint import load_predictor, read_checkpoint
-from wagdat.dynamics import BicycleState, rollout_bicycle_states
+from wagdat.dynamics import BicycleState, initial_steering, rollout_bicycle_states, wrap_angle
 from wagdat.evaluate import checkpoint_data_settings
-from wagdat.model import SocialWaGDAT
+from wagdat.layout import HEADING
+from wagdat.model import SocialWaGDAT, _HistoryInputs
 from wagdat.nn.decoder import BicycleDecoder, saturate
 from wagdat.nn.features import rotate
 from wagdat.train import make_collator, make_torch_dataset, open_dataset
@@ -49,6 +51,7 @@ def _fit(
     limits: tuple,
     dt: float,
     free_initial_steer: bool,
+    iterations: int,
 ) -> torch.Tensor:
     """L-BFGS over each vehicle's raw controls (and initial steering): the fitted positions ``[M, T, 2]``."""
     m, t = truth.shape[:2]
@@ -56,7 +59,7 @@ def _fit(
     delta = delta0.clone().requires_grad_(free_initial_steer)
     zeros = speed0.new_zeros(m)
     params = [raw, delta] if free_initial_steer else [raw]
-    opt = torch.optim.LBFGS(params, lr=1, max_iter=300, history_size=20, line_search_fn="strong_wolfe")
+    opt = torch.optim.LBFGS(params, lr=1, max_iter=iterations, history_size=20, line_search_fn="strong_wolfe")
 
     def rollout() -> torch.Tensor:
         state = BicycleState(x=zeros, y=zeros, psi=zeros, v=speed0, delta=delta)
@@ -75,6 +78,32 @@ def _fit(
         return rollout()
 
 
+def _alternative_steering(
+    how: str,
+    inputs: _HistoryInputs,
+    agent: torch.Tensor,
+    speed0: torch.Tensor,
+    axles: tuple[torch.Tensor, torch.Tensor],
+    max_steer: float,
+    dt: float,
+) -> torch.Tensor:
+    """The initial steering angle from another yaw-rate estimate (``--yaw-rate``)."""
+    psi = inputs.history[..., HEADING][agent]  # [M, T_h]
+    valid = inputs.mask[agent]
+    if how == "quadratic":
+        d1 = wrap_angle(psi[:, -1] - psi[:, -2])
+        d2 = wrap_angle(psi[:, -2] - psi[:, -3])
+        yaw_rate = (1.5 * d1 - 0.5 * d2) / dt
+        ok = valid[:, -1] & valid[:, -2] & valid[:, -3]
+    else:  # the chord of the last step lags the heading by half the turn: 2 (psi_t0 - chord) / dt
+        xy = inputs.history[..., :2][agent]
+        step = xy[:, -1] - xy[:, -2]
+        chord = torch.atan2(step[:, 1], step[:, 0])
+        yaw_rate = 2.0 * wrap_angle(psi[:, -1] - chord) / dt
+        ok = valid[:, -1] & valid[:, -2] & (step.norm(dim=-1) > 0.5)
+    return initial_steering(yaw_rate, speed0, *axles, max_steer, ok)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--checkpoint", default="models/wagdat.pt", help="a Social-WaGDAT checkpoint (bicycle decoder)")
@@ -88,6 +117,14 @@ def main() -> None:
     ap.add_argument("--max-steer-rate", type=float, help="rad/s (default: the checkpoint's)")
     ap.add_argument("--max-yaw-rate", type=float, help="rad/s (default: the checkpoint's)")
     ap.add_argument("--samples", type=int, default=20)
+    ap.add_argument("--lbfgs-iterations", type=int, default=300, help="per L-BFGS step (three steps)")
+    ap.add_argument(
+        "--yaw-rate",
+        choices=("last", "quadratic", "heading"),
+        default="last",
+        help="initial yaw rate for the fit: the last heading difference (the model's), the slope at t0 of a "
+        "quadratic through the last three headings, or from the last displacement's heading against t0's",
+    )
     args = ap.parse_args()
     model = load_predictor(args.checkpoint)
     if not isinstance(model, SocialWaGDAT) or not isinstance(model.decoder, BicycleDecoder):
@@ -113,7 +150,10 @@ def main() -> None:
         full = batch.future_mask[agent].all(-1)
         inputs = model._history_inputs(batch)
         speed0, delta0, (l_f, l_r) = model._agent_dynamics(batch, inputs, agent)
-        origin, heading = inputs["origin"][agent], inputs["yaw"][agent]
+        band0 = delta0
+        if args.yaw_rate != "last":
+            delta0 = _alternative_steering(args.yaw_rate, inputs, agent, speed0, (l_f, l_r), dec.max_steer, model.dt)
+        origin, heading = inputs.origin[agent], inputs.yaw[agent]
         truth_world = batch.future[agent][..., :2]
         truth = rotate(truth_world - origin[:, None], -heading[:, None])  # [M, T, 2], each agent's t0 frame
         m, t = truth.shape[:2]
@@ -130,6 +170,7 @@ def main() -> None:
             limits,
             model.dt,
             args.free_initial_steer,
+            args.lbfgs_iterations,
         )
         with torch.no_grad():
             mask = batch.future_mask[agent]
@@ -139,7 +180,7 @@ def main() -> None:
                 gen = torch.Generator().manual_seed(0)
                 samples = predictor.predict(observed, args.samples, generator=gen)[agent][..., :2]
                 rows[name].append(_min_ade(samples, truth_world, mask, steps)[full])
-            rows["delta0"].append(delta0[full].abs())
+            rows["delta0"].append(band0[full].abs())
     r = {k: torch.cat(v) for k, v in rows.items()}
     bounds = f"lateral {lat} m/s^2, steering rate {rate} rad/s, yaw rate {yaw} rad/s"
     initial = "fitted" if args.free_initial_steer else "estimated"

@@ -107,7 +107,7 @@ def main() -> None:
     fmask = batch.future_mask & agent[..., None]
     future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
     fe = model.features
-    origin, yaw = inputs["origin"], inputs["yaw"]
+    origin, yaw = inputs.origin, inputs.yaw
     es, adj = fe.edges(future, fmask)
     nodes = fe.nodes(future, fmask, origin, yaw, batch.context_future, batch.context_valid).detach().requires_grad_()
     valid = fmask & batch.context_valid[:, None, None]
@@ -138,7 +138,7 @@ def main() -> None:
     all_patches = torch.cat(
         [batch.context_history.flatten(0, 2), batch.context_future.flatten(0, 2)], dim=0
     )  # [B*N*(T_h+T_f), 3, P, P]
-    hvalid = inputs["mask"] & batch.context_valid[:, None, None]
+    hvalid = inputs.mask & batch.context_valid[:, None, None]
     valid_patches = torch.cat([batch.context_history[hvalid], patches], dim=0)
     wall_n, cpu_n = timed(lambda: cnn(all_patches).sum().backward(), max(1, args.iters // 2))
     wall_v, cpu_v = timed(lambda: cnn(valid_patches).sum().backward(), max(1, args.iters // 2))

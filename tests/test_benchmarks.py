@@ -1,0 +1,67 @@
+"""The benchmarks that reach into the model's internals still run against it.
+
+They are scripts, not library code, so nothing else imports them: a change of a private helper's return type (the
+history inputs became a NamedTuple in session 26) broke three of them without a failing test. Each runs here as a
+user would run it, on a tiny synthetic dataset with the shipped models, a few scenes only; the figures themselves
+are the benchmarks' business, here only that they print their table.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.wagdat.test_train import make_dataset
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return make_dataset(tmp_path_factory.mktemp("bench") / "ds", ("roundabout", "intersection", "highway_ramp"))
+
+
+def _run(script: str, *args: str) -> str:
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / script), *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, f"{script} {' '.join(args)} failed:\n{done.stderr[-3000:]}"
+    return done.stdout
+
+
+@pytest.mark.parametrize("yaw_rate", ["last", "quadratic", "heading"])
+def test_bicycle_fit(dataset: Path, yaw_rate: str) -> None:
+    out = _run(
+        "bicycle_fit.py",
+        "--dataset",
+        str(dataset),
+        "--scenes",
+        "2",
+        "--samples",
+        "3",
+        "--yaw-rate",
+        yaw_rate,
+        "--lbfgs-iterations",
+        "5",
+    )
+    rows = [line for line in out.splitlines() if line.startswith("| all |")]
+    assert len(rows) == 1
+    vehicles, *ades = rows[0].strip("|").split("|")[1:]
+    assert int(vehicles) > 0 and all(float(a) >= 0 for a in ades)
+
+
+def test_attention_use(dataset: Path) -> None:
+    out = _run("attention_use.py", "--dataset", str(dataset), "--split", "test", "--scenes", "2", "--seeds", "1")
+    assert all(f"| {network} |" in out for network in ("roundabout", "intersection", "highway_ramp"))
+
+
+def test_model_speed() -> None:
+    out = _run("model_speed.py", "--batch", "2", "--mean-agents", "4", "--max-agents", "6", "--iters", "1")
+    assert "context CNN fwd+bwd" in out and "decoder (" in out
