@@ -1,0 +1,125 @@
+#!/usr/bin/env bash
+# Train the shipped vehicle models from scratch: every phase of models/wagdat.pt, then models/mm-mlp.pt.
+#
+#   bash models/train_shipped.sh [--dry-run]
+#
+# Reads the dataset of the README's Quick start (WAGDAT_DATA, default data/sumo: `wagdat data sumo --scenario all
+# --minutes 20 --seed 1 --seeds 4 --jobs 2 --out data/sumo`) and writes every run under WAGDAT_RUNS (default runs/),
+# both relative to the repository root.
+# The end products are $WAGDAT_RUNS/wagdat_shipped.pt and $WAGDAT_RUNS/mm_mlp/best.pt: copy them to models/wagdat.pt
+# and models/mm-mlp.pt to serve them. Each config carries its own wall-clock budget and thread count; on the 2-core
+# machine the whole recipe is many hours (benchmarks/RESULTS.md, "Training", has each phase's time and figures).
+# The budgets decide how many updates fit, so a rerun on another machine ends at another point.
+# Interrupted? Rerun it: a finished step (its output exists) is skipped, an interrupted training run continues
+# with --resume. --dry-run prints the commands and runs none.
+set -euo pipefail
+
+DATA=${WAGDAT_DATA:-data/sumo}
+RUNS=${WAGDAT_RUNS:-runs}
+CONF=wagdat/configs
+DRY=0
+case "${1:-}" in
+  --dry-run) DRY=1 ;;
+  "") ;;
+  *) echo "error: unknown option ${1} (usage: bash models/train_shipped.sh [--dry-run])" >&2; exit 2 ;;
+esac
+cd "$(dirname "$0")/.."
+if [ "$DRY" = 0 ] && [ ! -f "$DATA/meta.json" ]; then
+  echo "error: no dataset at $DATA: build it first (wagdat data sumo --scenario all --minutes 20 --seed 1 --seeds 4 --jobs 2 --out $DATA), or set WAGDAT_DATA" >&2
+  exit 2
+fi
+
+run() {  # run a command, or print it with --dry-run
+  echo "+ $*"
+  if [ "$DRY" = 0 ]; then "$@"; fi
+}
+
+# train CONFIG OUT INIT [options]: one training run into OUT from the checkpoint INIT ("-": from scratch), skipped
+# once OUT/train_done exists; an interrupted run continues with --resume (which takes no --init-from).
+train() {
+  local config=$1 out=$2 init=$3
+  shift 3
+  if [ -f "$out/train_done" ]; then echo "= $out: done"; return; fi
+  local start=()
+  if [ -f "$out/train_state.pt" ]; then start=(--resume); elif [ "$init" != - ]; then start=(--init-from "$init"); fi
+  run wagdat train --dataset "$DATA" --config "$CONF/$config" --out "$out" "${start[@]}" "$@"
+  if [ "$DRY" = 0 ]; then touch "$out/train_done"; fi
+}
+
+# once OUT COMMAND...: a checkpoint command that writes the file OUT, skipped once it exists.
+once() {
+  local out=$1
+  shift
+  if [ -f "$out" ]; then echo "= $out: done"; return; fi
+  run "$@"
+}
+
+copy() {  # copy SRC DST through a temporary name, so an interrupted copy is never taken for a finished one
+  cp "$1" "$2.tmp" && mv "$2.tmp" "$2"
+}
+
+# Phases 1-3: one run, resumed with each config (the budget counts every phase: 30, 105, 150 minutes).
+if [ ! -f "$RUNS/wagdat/phase3_done" ]; then
+  for phase in vehicles.toml vehicles_finetune.toml vehicles_finetune2.toml; do
+    marker="$RUNS/wagdat/${phase%.toml}_done"
+    if [ -f "$marker" ]; then echo "= $RUNS/wagdat ($phase): done"; continue; fi
+    resume=()
+    if [ -f "$RUNS/wagdat/train_state.pt" ]; then resume=(--resume); fi
+    run wagdat train --dataset "$DATA" --config "$CONF/$phase" --out "$RUNS/wagdat" "${resume[@]}"
+    if [ "$DRY" = 0 ]; then touch "$marker"; fi
+  done
+  if [ "$DRY" = 0 ]; then touch "$RUNS/wagdat/phase3_done"; fi
+fi
+train vehicles_finetune3.toml "$RUNS/wagdat_ft3" "$RUNS/wagdat/best.pt"   # phase 4
+once "$RUNS/wagdat_ft3/kmeans.pt" wagdat checkpoint sampling "$RUNS/wagdat_ft3/best.pt" --select kmeans \
+  --candidates 2 --order progress --out "$RUNS/wagdat_ft3/kmeans.pt"
+train vehicles_point.toml "$RUNS/wagdat_point" "$RUNS/wagdat_ft3/kmeans.pt"   # the single sample
+once "$RUNS/wagdat_point/sobol.pt" wagdat checkpoint sampling "$RUNS/wagdat_point/best.pt" --noise sobol \
+  --candidates 1.6 --out "$RUNS/wagdat_point/sobol.pt"
+train vehicles_finetune5.toml "$RUNS/wagdat_ft5" "$RUNS/wagdat_point/sobol.pt"   # phase 5
+
+for r in kl variety; do   # phase 6: a soup of phase 5 and two fine-tunes of it
+  train "vehicles_ft6_$r.toml" "$RUNS/wagdat_ft6_$r" "$RUNS/wagdat_ft5/best.pt"
+done
+once "$RUNS/wagdat_soup.pt" wagdat checkpoint average "$RUNS/wagdat_ft5/best.pt" "$RUNS/wagdat_ft6_kl/best.pt" \
+  "$RUNS/wagdat_ft6_variety/best.pt" --out "$RUNS/wagdat_soup.pt"
+
+for r in freebits highway; do   # phase 7: each fine-tune at its best and after its first epoch
+  train "vehicles_ft7_$r.toml" "$RUNS/wagdat_ft7_$r" "$RUNS/wagdat_soup.pt"
+  train "vehicles_ft7_$r.toml" "$RUNS/wagdat_ft7_${r}_e1" "$RUNS/wagdat_soup.pt" --epochs 1
+done
+once "$RUNS/wagdat_soup7.pt" wagdat checkpoint average "$RUNS/wagdat_soup.pt" \
+  "$RUNS/wagdat_ft7_freebits_e1/best.pt" "$RUNS/wagdat_ft7_freebits/best.pt" \
+  "$RUNS/wagdat_ft7_highway_e1/best.pt" "$RUNS/wagdat_ft7_highway/best.pt" --out "$RUNS/wagdat_soup7.pt"
+
+for r in euclidean euclidean_hr; do   # phase 9: the variety term on the distance
+  train "vehicles_ft9_$r.toml" "$RUNS/wagdat_ft9_$r" "$RUNS/wagdat_soup7.pt" --epochs 1
+done
+once "$RUNS/wagdat_soup9.pt" wagdat checkpoint average "$RUNS/wagdat_soup7.pt" "$RUNS/wagdat_ft9_euclidean/best.pt" \
+  "$RUNS/wagdat_ft9_euclidean_hr/best.pt" --out "$RUNS/wagdat_soup9.pt"
+
+for r in ft10_ui ft11_ui ft11_hr ft12_sq ft12_hr_sq; do   # phase 10: two rounds of one-epoch soups
+  train "vehicles_$r.toml" "$RUNS/wagdat_$r" "$RUNS/wagdat_soup9.pt" --epochs 1
+done
+once "$RUNS/wagdat_soup10a.pt" wagdat checkpoint average "$RUNS/wagdat_soup9.pt" "$RUNS/wagdat_ft10_ui/best.pt" \
+  "$RUNS/wagdat_ft11_ui/best.pt" "$RUNS/wagdat_ft11_hr/best.pt" "$RUNS/wagdat_ft12_sq/best.pt" \
+  "$RUNS/wagdat_ft12_hr_sq/best.pt" --out "$RUNS/wagdat_soup10a.pt"
+for r in ft13_ui ft13_sq; do
+  train "vehicles_$r.toml" "$RUNS/wagdat_$r" "$RUNS/wagdat_soup10a.pt" --epochs 1
+done
+once "$RUNS/wagdat_soup10.pt" wagdat checkpoint average "$RUNS/wagdat_soup10a.pt" "$RUNS/wagdat_ft13_ui/best.pt" \
+  "$RUNS/wagdat_ft13_sq/best.pt" --out "$RUNS/wagdat_soup10.pt"
+once "$RUNS/wagdat_quantile.pt" wagdat checkpoint sampling "$RUNS/wagdat_soup10.pt" --noise quantile --select iid \
+  --out "$RUNS/wagdat_quantile.pt"   # quantile noise (session 20)
+
+# The single sample's own decoder (session 23), trained longer (sessions 24-25).
+train vehicles_point_decoder.toml "$RUNS/wagdat_point_decoder" "$RUNS/wagdat_quantile.pt"
+train vehicles_point_decoder_ui.toml "$RUNS/wagdat_point_decoder_ui" "$RUNS/wagdat_point_decoder/best.pt"
+train vehicles_point_cosine.toml "$RUNS/wagdat_point_cosine" "$RUNS/wagdat_point_decoder_ui/best.pt"
+train vehicles_point_cosine2.toml "$RUNS/wagdat_point_cosine2" "$RUNS/wagdat_point_cosine/best.pt"
+train vehicles_point_cosine3.toml "$RUNS/wagdat_point_cosine3" "$RUNS/wagdat_point_cosine2/best.pt"
+once "$RUNS/wagdat_shipped.pt" copy "$RUNS/wagdat_point_cosine3/best.pt" "$RUNS/wagdat_shipped.pt"
+
+train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
+
+echo "done: $RUNS/wagdat_shipped.pt and $RUNS/mm_mlp/best.pt (copy them to models/wagdat.pt and models/mm-mlp.pt)"
