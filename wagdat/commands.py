@@ -205,7 +205,12 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         network: str | None = typer.Option(None, "--network", help="Score only this network's scenes."),
         no_context: bool = typer.Option(False, "--no-context", help="Evaluate as if no map were known."),
         batch_size: int = typer.Option(64, "--batch-size", help="Scenes per batch."),
-        plot_scenes: int = typer.Option(3, "--plot-scenes", help="Scenes drawn per model (0: none)."),
+        plot_scenes: int = typer.Option(3, "--plot-scenes", help="Scenes drawn per network and model (0: none)."),
+        plot_window: float = typer.Option(
+            60.0,
+            "--plot-window",
+            help="Metres of the square each scene plot shows, around its most manoeuvring agent (0: the whole scene).",
+        ),
         device: str = typer.Option("cpu", "--device", help="auto, cpu or cuda."),
         max_scenes: int = typer.Option(
             0, "--max-scenes", help="Score at most this many scenes per network (a seeded random subset; 0: all)."
@@ -225,6 +230,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
                 network=network,
                 no_context=no_context,
                 plot_scenes=plot_scenes,
+                plot_window_m=plot_window,
                 device=device,
                 max_scenes=max_scenes,
             )

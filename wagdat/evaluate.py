@@ -35,9 +35,10 @@ from tqdm import tqdm
 from wagdat import metrics
 from wagdat.checkpoint import load_predictor, read_checkpoint
 from wagdat.data.batch import SceneBatch
+from wagdat.dynamics import wrap_angle
 from wagdat.errors import UserError
 from wagdat.io import atomic_write_json, atomic_write_text
-from wagdat.layout import HEADING
+from wagdat.layout import HEADING, XY
 from wagdat.predictor import Predictor
 from wagdat.train import DatasetBundle, DataSettings, make_collator, make_torch_dataset, open_dataset, resolve_device
 
@@ -66,7 +67,10 @@ class EvalSettings:
         batch_size: scenes per batch.
         network: score only this network's scenes (the held-out-network figure); ``None``: all.
         no_context: evaluate as if no map were known (no context patches; ``context_valid`` False).
-        plot_scenes: scenes drawn per model (0: no scene plots).
+        plot_scenes: scenes drawn per network and model, the busiest ones (0: no scene plots).
+        plot_window_m: the side of the square each scene plot shows, metres, centred on the scene's agent that
+            turns or brakes the most (the largest final error of constant velocity): a SUMO scene spans hundreds
+            of metres, where the samples would not show (0: the whole scene).
         device: ``auto``, ``cpu`` or ``cuda``.
         max_scenes: score at most this many scenes per network, a fixed random subset drawn with ``seed``
             (0: all); for a quicker figure on a slow machine, reported in the results' counts.
@@ -80,6 +84,7 @@ class EvalSettings:
     network: str | None = None
     no_context: bool = False
     plot_scenes: int = 3
+    plot_window_m: float = 60.0
     device: str = "cpu"
     max_scenes: int = 0
 
@@ -94,6 +99,8 @@ class EvalSettings:
             raise ValueError(f"--batch-size must be >= 1, got {self.batch_size}")
         if self.plot_scenes < 0:
             raise ValueError(f"--plot-scenes must be >= 0, got {self.plot_scenes}")
+        if not self.plot_window_m >= 0:
+            raise ValueError(f"--plot-window must be >= 0 metres, got {self.plot_window_m}")
 
 
 @dataclass
@@ -512,13 +519,18 @@ def _plot_scenes(
     plot_dir: Path,
     device: torch.device,
 ) -> None:
-    """Draw ``settings.plot_scenes`` scenes (the busiest ones, for something to see) for every predictor."""
+    """Draw ``settings.plot_scenes`` scenes of every network (the busiest ones, for something to see) for every
+    predictor, each around the same agent for every predictor (``_focus_agent``)."""
     from wagdat.plots import plot_scene
 
-    candidates = [i for i, s in enumerate(scene_nets) if s in networks]
-    agents = np.asarray(split.agents_per_scene)[candidates]
-    order = np.argsort(-agents, kind="stable")[: settings.plot_scenes]
-    chosen = [candidates[j] for j in order]
+    agents_per_scene = np.asarray(split.agents_per_scene)
+    chosen: list[int] = []
+    for net in networks:
+        candidates = np.asarray([i for i, s in enumerate(scene_nets) if s == net], dtype=np.int64)
+        order = np.argsort(-agents_per_scene[candidates], kind="stable")[: settings.plot_scenes]
+        chosen += [int(i) for i in candidates[order]]
+    if not chosen:
+        return
     dataset = make_torch_dataset(split)
     items = [dataset[i] for i in chosen]
     batches = {key: collate(items).to(device) for key, collate in collators.items()}
@@ -534,6 +546,7 @@ def _plot_scenes(
         best = metrics.min_ade_fde(samples, batch.future[:, :, :t], mask).best
         for b, scene in enumerate(chosen):
             n = int(batch.agent_mask[b].sum())
+            focus = _focus_agent(batch.history[b, :n], batch.history_mask[b, :n], batch.future[b, :n, :t], mask[b, :n])
             net = scene_nets[scene]
             cmap = data.maps.get(net)
             density = None
@@ -551,4 +564,24 @@ def _plot_scenes(
                 network=net,
                 density=density,
                 title=f"{e.label} on {network_label(net)}, scene {scene}, K = {settings.k}",
+                focus=focus if settings.plot_window_m > 0 else None,
+                window_m=settings.plot_window_m,
             )
+
+
+def _focus_agent(
+    history: torch.Tensor, history_mask: torch.Tensor, future: torch.Tensor, future_mask: torch.Tensor
+) -> int:
+    """The agent a scene plot centres on (``history [N, T_h, 4]``, ``future [N, T_f, 4]`` and their masks): of
+    those observed over the whole window, the one that turns the most over its true future (ties: the one farthest
+    from constant velocity at the end, the most braking); of every observed agent if none is observed throughout.
+    It does not depend on the predictor, so every predictor's plot of a scene shows the same place."""
+    last = history[:, -1, XY]
+    prev = history[:, -2, XY] if history.shape[1] >= 2 else last
+    cv_miss = (future[:, -1, XY] - (last + (last - prev) * future.shape[1])).norm(dim=-1)
+    turn = wrap_angle(future[:, -1, HEADING] - history[:, -1, HEADING]).abs()
+    score = turn + 1e-3 * cv_miss  # radians first; a metre of braking weighs a milliradian
+    eligible = history_mask.all(-1) & future_mask.all(-1)
+    if not bool(eligible.any()):
+        eligible = history_mask.any(-1)
+    return int(torch.where(eligible, score, torch.full_like(score, -1.0)).argmax())

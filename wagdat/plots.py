@@ -124,6 +124,39 @@ def _lane_shapes(network: str) -> tuple[np.ndarray, ...] | None:
     return tuple(np.asarray(lane.getShape(), dtype=float) for edge in net.getEdges() for lane in edge.getLanes())
 
 
+def _scene_view(
+    history: np.ndarray,
+    history_mask: np.ndarray,
+    future: np.ndarray,
+    future_mask: np.ndarray,
+    focus: int | None,
+    window_m: float,
+) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """``plot_scene``'s axis limits ``((x0, x1), (y0, y1))``: every agent's observed and true positions in a square,
+    or with ``focus`` that agent's, padded to at least ``window_m`` each way; ``None`` with nothing observed."""
+    agents = slice(None) if focus is None else slice(focus, focus + 1)
+    pts = np.concatenate(
+        [
+            history[agents][history_mask[agents].astype(bool)][:, :2],
+            future[agents][future_mask[agents].astype(bool)][:, :2],
+        ],
+        axis=0,
+    )  # [M, 2]
+    if not len(pts):
+        return None
+    lo, hi = pts.min(0), pts.max(0)
+    centre = (lo + hi) / 2
+    if focus is None:
+        half = float((hi - lo).max()) / 2 + max(float((hi - lo).max()) * 0.15, 5.0)
+        halves = (half, half)
+    else:
+        halves = tuple(max(float(e) / 2 + 5.0, window_m / 2) for e in hi - lo)
+    return (
+        (float(centre[0] - halves[0]), float(centre[0] + halves[0])),
+        (float(centre[1] - halves[1]), float(centre[1] + halves[1])),
+    )
+
+
 def plot_scene(
     path: str | os.PathLike,
     history: np.ndarray,
@@ -135,6 +168,8 @@ def plot_scene(
     network: str | None = None,
     density: tuple[np.ndarray, tuple[float, float], float] | None = None,
     title: str = "",
+    focus: int | None = None,
+    window_m: float = 60.0,
 ) -> None:
     """One scene like the paper's Figure 4.
 
@@ -147,9 +182,18 @@ def plot_scene(
         network: a SUMO network name; its lanes are drawn when ``sumo_scenarios/networks/<network>`` holds a net.
         density: (density [H, W], origin_xy, resolution) drawn underneath when no net is known.
         title: the axes title.
+        focus: an agent to centre the view on (its best sample drawn bolder, its t0 position circled): the view
+            spans at least ``window_m`` metres each way around its history and true future, more where they reach
+            farther; ``None``: the whole scene, square.
+        window_m: that least span, metres.
     """
+    view = _scene_view(history, history_mask, future, future_mask, focus, window_m)
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 7))
+    if view is None:
+        fig, ax = plt.subplots(figsize=(7, 7))
+    else:  # the figure takes the view's shape (a highway's view is long and low), within 7 x 3-7 inches
+        (x0, x1), (y0, y1) = view
+        fig, ax = plt.subplots(figsize=(7, min(7.0, max(3.0, 7 * (y1 - y0) / (x1 - x0)))))
     lanes = _lane_shapes(network) if network else None
     if lanes:
         for shape in lanes:
@@ -170,7 +214,10 @@ def plot_scene(
         if fm.any():
             ax.plot(future[i, fm, 0], future[i, fm, 1], color="tab:green", lw=2, ls="--", zorder=3)
         b = int(best[i])
-        ax.plot(samples[i, b, :, 0], samples[i, b, :, 1], color="tab:red", lw=1.6, zorder=2)
+        ax.plot(samples[i, b, :, 0], samples[i, b, :, 1], color="tab:red", lw=2.4 if i == focus else 1.6, zorder=2)
+    if focus is not None and history_mask[focus].any():
+        t0 = history[focus, history_mask[focus].astype(bool)][-1]
+        ax.plot(t0[0], t0[1], marker="o", ms=9, mfc="none", mec="black", mew=1.5, zorder=4)
     handles = [
         plt.Line2D([], [], color="tab:blue", lw=2, label="history"),
         plt.Line2D([], [], color="tab:green", lw=2, ls="--", label="ground truth"),
@@ -178,16 +225,9 @@ def plot_scene(
         plt.Line2D([], [], color="tab:red", lw=1.6, label="best sample"),
     ]
     ax.legend(handles=handles, loc="best", fontsize=8)
-    pts = np.concatenate(
-        [history[history_mask.astype(bool)][:, :2], future[future_mask.astype(bool)][:, :2]], axis=0
-    )  # [M, 2] every observed and true position
-    if len(pts):
-        lo, hi = pts.min(0), pts.max(0)
-        pad = max(float((hi - lo).max()) * 0.15, 5.0)
-        centre = (lo + hi) / 2
-        half = float((hi - lo).max()) / 2 + pad
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
+    if view is not None:
+        ax.set_xlim(*view[0])
+        ax.set_ylim(*view[1])
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")

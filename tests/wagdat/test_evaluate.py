@@ -7,11 +7,22 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
+import torch
 
 from tests.wagdat.test_train import make_dataset, run_cli, write_config
 from wagdat.errors import UserError
-from wagdat.evaluate import EvalSettings, evaluate, format_table, horizons_for, network_label, network_order
+from wagdat.evaluate import (
+    EvalSettings,
+    _focus_agent,
+    evaluate,
+    format_table,
+    horizons_for,
+    network_label,
+    network_order,
+)
+from wagdat.plots import _scene_view
 from wagdat.train import TrainConfig, train
 
 
@@ -80,7 +91,8 @@ def test_evaluate_cli_writes_results_table_and_plots(
     per_net = [report["results"]["cvm"][n]["5.0s"]["minADE_5"] for n in ("roundabout", "intersection")]
     assert min(per_net) - 1e-9 <= cvm["5.0s"]["minADE_5"] <= max(per_net) + 1e-9
     plots = sorted(p.name for p in (out / "plots").glob("*.png"))
-    assert "error_vs_horizon_all.png" in plots and sum(p.startswith("scene") for p in plots) == 3
+    # --plot-scenes 1: one scene per network (two) for each of the three predictors
+    assert "error_vs_horizon_all.png" in plots and sum(p.startswith("scene") for p in plots) == 6
 
 
 def test_evaluate_is_deterministic_and_restricts_networks(trained: tuple[Path, Path], tmp_path: Path) -> None:
@@ -147,3 +159,32 @@ def test_several_seeds_average_runs_that_each_match_a_single_seed_run(
     assert "minADE_4_by_seed" not in one[0]["results"]["cvm-s"]["all"]["5.0s"]
     with pytest.raises(ValueError, match="--seeds"):
         EvalSettings(seeds=0)
+
+
+def test_scene_plots_centre_on_the_agent_that_turns_the_most() -> None:
+    # Three agents observed throughout: straight on, braking hard, turning left by 0.8 rad; one that leaves.
+    history = torch.zeros(4, 4, 4)
+    history[:, :, 0] = torch.arange(4.0) * 5.0  # 10 m/s along x, dt 0.5 s
+    future = torch.zeros(4, 10, 4)
+    future[:, :, 0] = 15.0 + torch.arange(1.0, 11.0) * 5.0
+    future[1, :, 0] = 16.0  # braking: far from constant velocity, but no turn
+    future[2, :, 2] = torch.linspace(0.08, 0.8, 10)  # turning
+    hmask, fmask = torch.ones(4, 4, dtype=torch.bool), torch.ones(4, 10, dtype=torch.bool)
+    fmask[3, 5:] = False
+    future[3, :, 2] = 2.0  # turns the most, but is not observed to the end
+    assert _focus_agent(history, hmask, future, fmask) == 2
+    future[2, :, 2] = 0.0  # nobody turns: the one farthest from constant velocity
+    assert _focus_agent(history, hmask, future, fmask) == 1
+
+
+def test_scene_view_spans_the_window_around_the_focus_agent() -> None:
+    history = np.zeros((2, 4, 4))
+    history[0, :, 0] = np.arange(4) * 5.0
+    history[1, :, 1] = 500.0  # far away: outside the view
+    future = np.zeros((2, 10, 4))
+    future[0, :, 0] = 15.0 + np.arange(1, 11) * 5.0  # the focus agent covers x 0..65, y 0
+    hmask, fmask = np.ones((2, 4), dtype=bool), np.ones((2, 10), dtype=bool)
+    (x0, x1), (y0, y1) = _scene_view(history, hmask, future, fmask, focus=0, window_m=60.0)
+    assert (x0, x1) == pytest.approx((-5.0, 70.0)) and (y0, y1) == pytest.approx((-30.0, 30.0))
+    (x0, x1), (y0, y1) = _scene_view(history, hmask, future, fmask, focus=None, window_m=60.0)
+    assert x1 - x0 == pytest.approx(y1 - y0) and y1 > 500.0  # the whole scene, square
