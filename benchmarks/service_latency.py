@@ -7,10 +7,11 @@ Starts ``wagdat serve`` as a subprocess (twice: dynamic batching on, then off), 
 
 1. one request of one scene with 32 vehicles, K = 20, sent one after another: p50 and p99 latency over HTTP,
    the service's own time (``Server-Timing``), and the ratio of the p50 to the in-process forward pass
-   (``Predictor.predict`` on the same converted batch, in this process, same torch threads). The two alternate,
-   one request then one forward pass, while the server is idle between its requests: a ratio of two phases run
-   one after the other moved with the machine's speed between them (1.22 / 1.50 / 1.31 in three runs of
-   session 25);
+   (``Predictor.predict`` on the same converted batch, in this process, same torch threads), for the answer's
+   samples as JSON lists (the default) and as base64 (``samples_encoding``, what the co-simulation asks for).
+   They alternate, one request of each then one forward pass, while the server is idle between its requests: a
+   ratio of two phases run one after the other moved with the machine's speed between them (1.22 / 1.50 / 1.31
+   in three runs of session 25);
 2. 16 concurrent clients sending that request for ``--duration`` seconds: agents predicted per second, with and
    without dynamic batching;
 3. an open-loop load of 4x the sustainable request rate (the batched throughput of step 2) for
@@ -132,24 +133,29 @@ def in_process_forward(model_dir: Path, model: str, payload: dict[str, Any], thr
 
 
 def interleaved_latency_ms(
-    url: str, payload: dict[str, Any], forward: Callable[[], float], n: int
-) -> tuple[list[float], list[float], list[float]]:
-    """``n`` sequential requests alternating with ``n`` in-process forward passes (after 3 of each to warm up):
-    the requests' latency at the client, their ``Server-Timing``, and the forward passes' times, in ms."""
-    http, server, fwd = [], [], []
+    url: str, payloads: dict[str, dict[str, Any]], forward: Callable[[], float], n: int
+) -> tuple[dict[str, list[float]], dict[str, list[float]], list[float]]:
+    """``n`` rounds (after 3 to warm up) of one sequential request per payload, then one in-process forward pass:
+    per payload the requests' latency at the client and their ``Server-Timing``, and the forward passes' times, ms.
+    The client reads each answer's body but does not parse it (parsing is the client's work, not the service's)."""
+    http: dict[str, list[float]] = {name: [] for name in payloads}
+    server: dict[str, list[float]] = {name: [] for name in payloads}
+    fwd: list[float] = []
     with httpx.Client(timeout=60) as c:
         for i in range(n + 3):
-            start = time.perf_counter()
-            response = c.post(f"{url}/predict", json=payload)
-            elapsed = (time.perf_counter() - start) * 1000
-            response.raise_for_status()
-            own = server_ms(response)
+            for name, payload in payloads.items():
+                start = time.perf_counter()
+                response = c.post(f"{url}/predict", json=payload)
+                elapsed = (time.perf_counter() - start) * 1000
+                response.raise_for_status()
+                own = server_ms(response)
+                if i >= 3:
+                    http[name].append(elapsed)
+                    if own is not None:
+                        server[name].append(own)
             forward_ms = forward()
             if i >= 3:
-                http.append(elapsed)
                 fwd.append(forward_ms)
-                if own is not None:
-                    server.append(own)
     return http, server, fwd
 
 
@@ -259,14 +265,21 @@ def main() -> None:
         )
         try:
             forward_fn = in_process_forward(model_dir, args.model, payload, args.threads)
-            lat, own, fwd = interleaved_latency_ms(url, payload, forward_fn, args.requests)
-            p50, p99, forward = percentile(lat, 50), percentile(lat, 99), statistics.median(fwd)
-            rows += [
-                ("1 scene x 32 vehicles, K=20: HTTP p50 / p99", f"{p50:.1f} ms / {p99:.1f} ms"),
-                ("the service's own time p50 (Server-Timing)", f"{percentile(own, 50):.1f} ms" if own else "-"),
-                ("in-process forward pass (median, alternating)", f"{forward:.1f} ms"),
-                ("p50 / forward ratio (target <= 1.3)", f"{p50 / forward:.2f}"),
-            ]
+            payloads = {"list": payload, "base64": {**payload, "samples_encoding": "base64"}}
+            lat, own, fwd = interleaved_latency_ms(url, payloads, forward_fn, args.requests)
+            forward = statistics.median(fwd)
+            rows.append(("in-process forward pass (median, alternating)", f"{forward:.1f} ms"))
+            for name, label in (("list", "samples as lists (the default)"), ("base64", "samples as base64")):
+                p50, p99 = percentile(lat[name], 50), percentile(lat[name], 99)
+                target = " (target <= 1.3)" if name == "list" else ""
+                rows += [
+                    (f"1 scene x 32 vehicles, K=20, {label}: HTTP p50 / p99", f"{p50:.1f} ms / {p99:.1f} ms"),
+                    (
+                        f"{label}: the service's own time p50 (Server-Timing)",
+                        f"{percentile(own[name], 50):.1f} ms" if own[name] else "-",
+                    ),
+                    (f"{label}: p50 / forward ratio{target}", f"{p50 / forward:.2f}"),
+                ]
             rps_on, aps_on = asyncio.run(closed_loop(url, payload, args.clients, args.duration))
             overload = asyncio.run(open_loop(url, payload, 4 * rps_on, args.overload_duration))
             alive = proc.poll() is None

@@ -65,3 +65,15 @@ def test_attention_use(dataset: Path) -> None:
 def test_model_speed() -> None:
     out = _run("model_speed.py", "--batch", "2", "--mean-agents", "4", "--max-agents", "6", "--iters", "1")
     assert "context CNN fwd+bwd" in out and "decoder (" in out
+
+
+def test_service_latency(tmp_path: Path) -> None:
+    # An empty --model-dir: the benchmark serves an untrained model of the default config (the same compute).
+    out = _run(
+        "service_latency.py",
+        *("--model-dir", str(tmp_path), "--requests", "2", "--clients", "2"),
+        *("--duration", "0.5", "--overload-duration", "0.5"),
+    )
+    for label in ("samples as lists (the default)", "samples as base64"):
+        assert f"| {label}: p50 / forward ratio" in out
+    assert "| overload: only 200 and 503" in out and "| exit code after SIGTERM" in out
