@@ -5,7 +5,7 @@ Usage::
     python benchmarks/speed_history.py [--tracks data/sumo/tracks] [--test-seed 4] [--horizon-s 5]
 
 The single sample's error on the highway ramp and the intersection is along the lane: how far a vehicle will go
-(README, "Single sample, trained longer"). Two inputs the model does not read could tell it more: a speed history
+(RESULTS.md, "Single sample, trained longer"). Two inputs the model does not read could tell it more: a speed history
 longer than the datasets' 1.5 s (4 points at 0.5 s), and the vehicle's size (the service's optional ``length``
 and ``width``; in the SUMO scenarios each vehicle type has its own size, acceleration and desired-speed spread).
 For every recorded vehicle and every second step with 8 s of history and the full horizon recorded, this fits

@@ -191,7 +191,7 @@ class LatentConfig:
             cost of decoding more of them; K = 1 with ``mode="mean"`` is unchanged) or ``"kmedoids"`` (our
             addition: the same draws, keeping the K that leave the candidates the least average displacement to
             their nearest kept one, best-of-K ADE of the model's own distribution; it gains most from more
-            candidates, README "Sample selection by K-medoids").
+            candidates, RESULTS.md "Sample selection by K-medoids").
         sample_candidates: the candidates per kept sample for ``sample_select = "kmeans"`` or ``"kmedoids"``, 1 to
             4 (1: i.i.d.; measured on validation, K-means levels off by 1.6-2, K-medoids gains up to 3.2, while the
             decoding cost grows linearly and the selection's memory with the square: S x S distances per agent).
@@ -208,11 +208,11 @@ class LatentConfig:
             draws a scrambled Sobol' point set, ``wagdat.qmc``; each draw is still N(0, I), but the set covers the
             prior evenly instead of clumping). On the SUMO validation scenes it lowered minADE_20 of i.i.d. draws
             by 7-12 % and, under K-means selection, let fewer candidates (x1.6) do better than twice as many
-            random ones (README, "Prior noise"); or ``"quantile"`` (our addition: Sobol' noise whose column along
+            random ones (RESULTS.md, "Prior noise"); or ``"quantile"`` (our addition: Sobol' noise whose column along
             each agent's principal latent axis, the one the decoder's input weights times the prior's standard
             deviation make largest, is a fixed design between the midpoint quantiles and the K-median quantizer
             of N(0, 1), ``wagdat.qmc.quantile_points``: for the nearly one-dimensional trained latent that covers
-            the decoded distribution the way selection from more candidates does, without decoding them; README
+            the decoded distribution the way selection from more candidates does, without decoding them; RESULTS.md
             "Quantile noise"). The design's draws are no longer a random sample of the prior. Not with
             ``prior = "modes"``, whose draws visit the modes in turn.
     """
@@ -289,13 +289,13 @@ class DecoderConfig:
             below this, m/s^2 (0: no speed-dependent bound). Our addition, see ``wagdat.dynamics``.
         max_yaw_rate_rps: the steering bound also shrinks with speed to keep the yaw rate ``v tan(delta) /
             wheelbase`` below this, rad/s (0: none, the default, what checkpoints before it were trained with).
-            With it a higher ``max_lateral_accel_mps2`` can follow SUMO's roundabout turns (README) while the
+            With it a higher ``max_lateral_accel_mps2`` can follow SUMO's roundabout turns (RESULTS.md) while the
             samples stay within ``wagdat.metrics.KinematicLimits``' yaw-rate bound.
         initial_steer_offset_rad: with a value > 0 the steering angle at t0 (not observed; estimated from the last
             heading difference) gets a learned offset within +-this (times the speed's steering bound over
             ``max_steer_rad``), from the history encoding (the same for every sample of an agent), clipped to the
             speed's steering bound (0: the estimate alone, the default, what checkpoints before it decode with).
-            Measured on the roundabout (README, "Initial steering"): the best control sequence fitted to the
+            Measured on the roundabout (RESULTS.md, "Initial steering"): the best control sequence fitted to the
             truth's first second errs by 0.06 m from the estimate, 0.02 m with a free initial steering.
         substeps: integration sub-steps of the bicycle cell per prediction step.
         default_rear_axle_m: half the wheelbase when the vehicle length is unknown, metres.
@@ -382,7 +382,7 @@ class LossConfig:
         mode_assignment: which mode c the mixture's KL bound ``KL(q || p_c) - log pi_c`` takes: ``"posterior"``
             (the one that minimises it) or ``"winner"`` (the variety term's best sample's mode, so the posterior,
             that mode and the mode weights all follow the sample that explains the future best; without the
-            variety term the minimum is used). Measured on ETH/UCY (README): ``"winner"`` collapses the modes
+            variety term the minimum is used). Measured on ETH/UCY (RESULTS.md): ``"winner"`` collapses the modes
             (the winner's cross-entropy sits at log 20, validation minADE_20 0.29 against 0.23 after 2 epochs).
         point_weight: weight of the point head's ADE (``latent.point_head``; its gradient reaches the head alone)
             or of the point latent's (``latent.point_latent``).

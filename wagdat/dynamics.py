@@ -40,7 +40,7 @@ speed allows per second, and the lateral jerk ``v^2 delta_dot / (l_f + l_r)`` it
 ``a_lat_max delta_dot_max / delta_max`` at any speed above the bound's corner (~6.7 m/s^3 with the defaults)
 instead of growing with ``v^2``. Without it a steering-rate bias of 0.05 rad/s, 5 % of the control's range, moves
 a vehicle at 25 m/s 0.25 m sideways within 0.5 s (``v^2 / L * delta_dot * t^3 / 6`` with L = 2.6 m), which is
-the first-step drift the README measures.
+the first-step drift measured in benchmarks/RESULTS.md.
 """
 
 from __future__ import annotations

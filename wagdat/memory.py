@@ -5,7 +5,7 @@ step) and frees them again. glibc serves such sizes with ``mmap`` or from the he
 operating system when freed (its thresholds adapt, but a pass's changing shapes keep crossing them); the next pass
 then touches fresh pages, each a page fault that the kernel must zero. Measured on the shipped model (20 test
 scenes, one thread, ``resource.getrusage``): 258-1754 minor page faults per scene with glibc's defaults, 0-11
-with ``retain_freed_memory`` (README, "Service": "Page faults"). The service calls it on its inference thread.
+with ``retain_freed_memory`` (RESULTS.md, "Service": "Page faults"). The service calls it on its inference thread.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ strata of [0, 1), every pair of early coordinates one point per 2^b cells of a g
 the inverse normal CDF maps it to N(0, I) noise. Each point is still marginally N(0, I), so every sample remains a
 draw of the model; what changes is that an agent's set of draws covers its prior the way a much larger i.i.d. set
 would. (Measured on the SUMO validation scenes: minADE_20 of i.i.d. prior draws with this noise is below that of the
-K-means selection over twice as many i.i.d. draws; README, "Sample selection".)
+K-means selection over twice as many i.i.d. draws; RESULTS.md, "Sample selection".)
 
 The randomisation is Matousek's: a random lower-triangular binary matrix (linear matrix scrambling) and a random
 digital shift, drawn per agent and coordinate, applied to the net's leading b bits; the bits below are uniform (a
@@ -82,7 +82,7 @@ def sobol_normals(
 
 
 # latent.sample_noise = "quantile": the share of the way from the midpoint quantiles to the K-median quantizer that
-# the design's points go (chosen on the SUMO validation scenes with a one-off script, README "Quantile noise": 0.5 /
+# the design's points go (chosen on the SUMO validation scenes with a one-off script, RESULTS.md "Quantile noise": 0.5 /
 # 0.75 / 1 gave minADE_20 0.3840 / 0.3838 / 0.3836 m on RA, 0.0859 / 0.0860 / 0.0870 on UI, 0.3331 / 0.3300 / 0.3278
 # on HR).
 QUANTILE_SPREAD = 0.75

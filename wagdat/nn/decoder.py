@@ -155,7 +155,7 @@ class BicycleDecoder(nn.Module):
         # down with the speed's steering bound, see forward) from the first steer_input_dim features of the input
         # (the model passes the history encoding's: the present's steering is no property of the sampled future;
         # fed the latent too, the offset followed the posterior's z in training and scattered the prior's samples,
-        # README), clipped to the speed's steering bound.
+        # RESULTS.md), clipped to the speed's steering bound.
         # Zero-initialised: it starts as the estimate.
         self.initial_steer_offset = initial_steer_offset
         self.steer_input_dim = in_dim if steer_input_dim is None else steer_input_dim
