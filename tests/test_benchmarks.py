@@ -2,8 +2,8 @@
 
 They are scripts, not library code, so nothing else imports them: a change of a private helper's return type (the
 history inputs became a NamedTuple in session 26) broke three of them without a failing test. Each runs here as a
-user would run it, on a tiny synthetic dataset with the shipped models, a few scenes only; the figures themselves
-are the benchmarks' business, here only that they print their table.
+user would run it, on a tiny synthetic dataset with the shipped models (the service's on an untrained model), a
+few scenes only; the figures themselves are the benchmarks' business, here only that they print their table.
 """
 
 from __future__ import annotations
@@ -40,16 +40,8 @@ def _run(script: str, *args: str) -> str:
 def test_bicycle_fit(dataset: Path, yaw_rate: str) -> None:
     out = _run(
         "bicycle_fit.py",
-        "--dataset",
-        str(dataset),
-        "--scenes",
-        "2",
-        "--samples",
-        "3",
-        "--yaw-rate",
-        yaw_rate,
-        "--lbfgs-iterations",
-        "5",
+        *("--dataset", str(dataset), "--scenes", "2", "--samples", "3"),
+        *("--yaw-rate", yaw_rate, "--lbfgs-iterations", "5"),
     )
     rows = [line for line in out.splitlines() if line.startswith("| all |")]
     assert len(rows) == 1

@@ -209,7 +209,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         plot_window: float = typer.Option(
             60.0,
             "--plot-window",
-            help="Metres of the square each scene plot shows, around its most manoeuvring agent (0: the whole scene).",
+            help="Metres each scene plot spans at least, around the agent that turns the most (0: the whole scene).",
         ),
         device: str = typer.Option("cpu", "--device", help="auto, cpu or cuda."),
         max_scenes: int = typer.Option(

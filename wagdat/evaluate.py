@@ -68,9 +68,9 @@ class EvalSettings:
         network: score only this network's scenes (the held-out-network figure); ``None``: all.
         no_context: evaluate as if no map were known (no context patches; ``context_valid`` False).
         plot_scenes: scenes drawn per network and model, the busiest ones (0: no scene plots).
-        plot_window_m: the side of the square each scene plot shows, metres, centred on the scene's agent that
-            turns or brakes the most (the largest final error of constant velocity): a SUMO scene spans hundreds
-            of metres, where the samples would not show (0: the whole scene).
+        plot_window_m: the least span each way of each scene plot, metres, around the scene's agent that turns
+            the most (``_focus_agent``): a SUMO scene spans hundreds of metres, where the samples would not show
+            (0: the whole scene).
         device: ``auto``, ``cpu`` or ``cuda``.
         max_scenes: score at most this many scenes per network, a fixed random subset drawn with ``seed``
             (0: all); for a quicker figure on a slow machine, reported in the results' counts.
