@@ -11,7 +11,8 @@ estimate of the initial yaw rate than the model's last heading difference (the b
 
     python benchmarks/bicycle_fit.py [--checkpoint models/wagdat.pt] [--mm-mlp models/mm-mlp.pt] \
         [--dataset data/sumo] [--network roundabout] [--scenes 24] [--fit-steps 2] [--free-initial-steer] \
-        [--max-lateral-accel 8] [--max-steer-rate 2] [--max-yaw-rate 1] [--yaw-rate last|quadratic|heading]
+        [--max-lateral-accel 8] [--max-steer-rate 2] [--max-yaw-rate 1] [--yaw-rate last|quadratic|heading] \
+        [--first-step-steer-rate-scale 3]
 
 The fit is a non-convex optimisation: over the full horizon (``--fit-steps 10``) L-BFGS can stall, so read those
 figures as upper bounds of the floor.
@@ -52,6 +53,7 @@ def _fit(
     dt: float,
     free_initial_steer: bool,
     iterations: int,
+    first_rate_scale: float = 1.0,
 ) -> torch.Tensor:
     """L-BFGS over each vehicle's raw controls (and initial steering): the fitted positions ``[M, T, 2]``."""
     m, t = truth.shape[:2]
@@ -61,9 +63,12 @@ def _fit(
     params = [raw, delta] if free_initial_steer else [raw]
     opt = torch.optim.LBFGS(params, lr=1, max_iter=iterations, history_size=20, line_search_fn="strong_wolfe")
 
+    first = torch.ones(t, 2)
+    first[0, 1] = first_rate_scale  # the first step's steering-rate bound, scaled
+
     def rollout() -> torch.Tensor:
         state = BicycleState(x=zeros, y=zeros, psi=zeros, v=speed0, delta=delta)
-        poses, _ = rollout_bicycle_states(state, saturate(raw, *saturation), dt, *axles, *limits)
+        poses, _ = rollout_bicycle_states(state, saturate(raw, *saturation) * first, dt, *axles, *limits)
         return poses[..., :2]
 
     def closure() -> torch.Tensor:
@@ -119,6 +124,12 @@ def main() -> None:
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--lbfgs-iterations", type=int, default=300, help="per L-BFGS step (three steps)")
     ap.add_argument(
+        "--first-step-steer-rate-scale",
+        type=float,
+        default=1.0,
+        help="scale the steering-rate bound of the first control step only (a faster first correction)",
+    )
+    ap.add_argument(
         "--yaw-rate",
         choices=("last", "quadratic", "heading"),
         default="last",
@@ -171,6 +182,7 @@ def main() -> None:
             model.dt,
             args.free_initial_steer,
             args.lbfgs_iterations,
+            args.first_step_steer_rate_scale,
         )
         with torch.no_grad():
             mask = batch.future_mask[agent]
@@ -183,6 +195,8 @@ def main() -> None:
             rows["delta0"].append(band0[full].abs())
     r = {k: torch.cat(v) for k, v in rows.items()}
     bounds = f"lateral {lat} m/s^2, steering rate {rate} rad/s, yaw rate {yaw} rad/s"
+    if args.first_step_steer_rate_scale != 1.0:
+        bounds += f" (the first step's steering rate x{args.first_step_steer_rate_scale:g})"
     initial = "fitted" if args.free_initial_steer else "estimated"
     print(f"{args.network}: {len(idx)} test scenes, {len(r['fit'])} fully observed vehicles; bounds: {bounds}")
     print(

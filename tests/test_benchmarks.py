@@ -42,6 +42,7 @@ def test_bicycle_fit(dataset: Path, yaw_rate: str) -> None:
         "bicycle_fit.py",
         *("--dataset", str(dataset), "--scenes", "2", "--samples", "3"),
         *("--yaw-rate", yaw_rate, "--lbfgs-iterations", "5"),
+        *(("--first-step-steer-rate-scale", "3") if yaw_rate == "quadratic" else ()),
     )
     rows = [line for line in out.splitlines() if line.startswith("| all |")]
     assert len(rows) == 1
