@@ -85,7 +85,8 @@ def plot_error_vs_horizon(
     k: int,
     title: str = "",
 ) -> None:
-    """minADE_K (left) and minFDE_K (right) against the horizon, one line per model.
+    """minADE_K (left) and minFDE_K (right) against the horizon, one line per model, on a log scale (the
+    learned models' centimetres and the baselines' metres in one plot).
 
     Args:
         curves: model name -> ``{"ade": [H], "fde": [H]}`` in metres (NaN where not scored).
@@ -102,7 +103,8 @@ def plot_error_vs_horizon(
     for ax, label in zip(axes, (f"minADE_{k} (m)", f"minFDE_{k} (m)"), strict=True):
         ax.set_xlabel("horizon (s)")
         ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
+        ax.set_yscale("log")
+        ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=8)
     fig.suptitle(title or "error against horizon")
     _save(fig, path)
