@@ -34,16 +34,18 @@ run() {  # run a command, or print it with --dry-run
   if [ "$DRY" = 0 ]; then "$@"; fi
 }
 
-# train CONFIG OUT INIT [options]: one training run into OUT from the checkpoint INIT ("-": from scratch), skipped
-# once OUT/train_done exists; an interrupted run continues with --resume (which takes no --init-from).
+# train CONFIG OUT INIT [options]: one training run of CONFIG into OUT from the checkpoint INIT ("-": from scratch),
+# skipped once OUT/CONFIG_done exists. A run with a training state in OUT continues with --resume (which takes no
+# --init-from): an interrupted run, or the same run under a later phase's CONFIG.
 train() {
   local config=$1 out=$2 init=$3
   shift 3
-  if [ -f "$out/train_done" ]; then echo "= $out: done"; return; fi
+  local marker="$out/${config%.toml}_done"
+  if [ -f "$marker" ]; then echo "= $out ($config): done"; return; fi
   local start=()
   if [ -f "$out/train_state.pt" ]; then start=(--resume); elif [ "$init" != - ]; then start=(--init-from "$init"); fi
   run wagdat train --dataset "$DATA" --config "$CONF/$config" --out "$out" "${start[@]}" "$@"
-  if [ "$DRY" = 0 ]; then touch "$out/train_done"; fi
+  if [ "$DRY" = 0 ]; then touch "$marker"; fi
 }
 
 # once OUT COMMAND...: a checkpoint command that writes the file OUT, skipped once it exists.
@@ -59,17 +61,9 @@ copy() {  # copy SRC DST through a temporary name, so an interrupted copy is nev
 }
 
 # Phases 1-3: one run, resumed with each config (the budget counts every phase: 30, 105, 150 minutes).
-if [ ! -f "$RUNS/wagdat/phase3_done" ]; then
-  for phase in vehicles.toml vehicles_finetune.toml vehicles_finetune2.toml; do
-    marker="$RUNS/wagdat/${phase%.toml}_done"
-    if [ -f "$marker" ]; then echo "= $RUNS/wagdat ($phase): done"; continue; fi
-    resume=()
-    if [ -f "$RUNS/wagdat/train_state.pt" ]; then resume=(--resume); fi
-    run wagdat train --dataset "$DATA" --config "$CONF/$phase" --out "$RUNS/wagdat" "${resume[@]}"
-    if [ "$DRY" = 0 ]; then touch "$marker"; fi
-  done
-  if [ "$DRY" = 0 ]; then touch "$RUNS/wagdat/phase3_done"; fi
-fi
+for phase in vehicles.toml vehicles_finetune.toml vehicles_finetune2.toml; do
+  train "$phase" "$RUNS/wagdat" -
+done
 train vehicles_finetune3.toml "$RUNS/wagdat_ft3" "$RUNS/wagdat/best.pt"   # phase 4
 once "$RUNS/wagdat_ft3/kmeans.pt" wagdat checkpoint sampling "$RUNS/wagdat_ft3/best.pt" --select kmeans \
   --candidates 2 --order progress --out "$RUNS/wagdat_ft3/kmeans.pt"
