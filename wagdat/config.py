@@ -307,6 +307,11 @@ class DecoderConfig:
             mean slip of turning vehicles -0.008 rad, where ``"centre"`` imposes 0.087 rad, 0.31 m sideways per
             0.5 s step), so ``"rear_axle"`` is the default; checkpoints saved before this option decode with
             ``"centre"``, what they were trained with.
+        kinematic_skip: the main decoder also reads the agent's own history in its t0 frame (per observed step the
+            position / 10 m, the heading relative to t0's, the speed / 10 m/s and the step's mask) through a
+            linear layer added to the history encoding it decodes from (zero-initialised: a warm start decodes
+            as before). Our addition: the pooled graph encoding carries the turn's trend (tightening or
+            unwinding) poorly, which MM-MLP reads from the same numbers.
         displacement_cv_residual: the displacement decoder predicts the residual on top of the constant-velocity
             displacement (our addition: it starts training from a sane prior).
         heading_min_step_m: the displacement decoder keeps the previous heading when a step moves less than this
@@ -327,6 +332,7 @@ class DecoderConfig:
     default_rear_axle_m: float = 1.35
     axle_length_fraction: float = 0.3
     reference_point: Literal["rear_axle", "centre"] = "rear_axle"
+    kinematic_skip: bool = False
     displacement_cv_residual: bool = True
     heading_min_step_m: float = 0.05
 
@@ -372,6 +378,9 @@ class LossConfig:
         variety_final_weight: add this times the error at the last valid future step to each sample's variety
             error (which sample wins, and what it is trained on): 0 (default) is the mean over the steps alone;
             1 weighs the final displacement as much as the average one.
+        variety_early_weight: weigh the earlier future steps more in each sample's variety error: the first
+            step's weight is ``1 + variety_early_weight``, falling linearly to 1 at the last step (a weighted mean,
+            so the scale stays metres or m^2); 0 (default): every step alike.
         variety_noise: the variety samples' prior noise, as ``latent.sample_noise`` for inference: ``"random"``
             (independent draws), ``"sobol"`` (a scrambled Sobol' set per agent, so training's best-of-K sees the
             stratified draws inference makes with ``latent.sample_noise = "sobol"``) or ``"quantile"`` (that set
@@ -399,6 +408,7 @@ class LossConfig:
     variety_samples: int = 4
     variety_distance: Literal["squared", "euclidean"] = "squared"
     variety_final_weight: float = 0.0
+    variety_early_weight: float = 0.0
     mode_weight: float = 0.1
     mode_assignment: Literal["posterior", "winner"] = "posterior"
     point_weight: float = 1.0
@@ -415,6 +425,7 @@ class LossConfig:
             "beta",
             "variety_weight",
             "variety_final_weight",
+            "variety_early_weight",
             "mode_weight",
             "point_weight",
             "kl_free_bits",

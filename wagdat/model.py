@@ -73,6 +73,9 @@ def _weighted_poses(poses: Tensor, weights: Tensor) -> Tensor:
     return torch.cat([xy, psi[..., None]], dim=-1)[:, None]
 
 
+_KINEMATIC_FEATURES = 5  # per history step, decoder.kinematic_skip: x, y, heading, speed (t0 frame) and the mask
+
+
 class _HistoryInputs(NamedTuple):
     """``SocialWaGDAT._history_inputs``: the history fitted to ``info.history_steps``, zeros where masked."""
 
@@ -193,6 +196,13 @@ class SocialWaGDAT(nn.Module):
                 dec.displacement_cv_residual,
                 dec.heading_min_step_m,
             )
+        # decoder.kinematic_skip: the agent's own history, added to the encoding the main decoder reads (zero at
+        # first). Built after the decoder, so the parts above draw the same initial weights with or without it.
+        self.kinematic_skip: nn.Linear | None = None
+        if dec.kinematic_skip:
+            self.kinematic_skip = nn.Linear(_KINEMATIC_FEATURES * history_steps, d_h)
+            nn.init.zeros_(self.kinematic_skip.weight)
+            nn.init.zeros_(self.kinematic_skip.bias)
         # latent.point_latent: the single sample's offset from the prior's mean (reads v_h detached). Built last,
         # so the other parts draw the same initial weights with or without it.
         self.point_latent: nn.Module | None = None
@@ -368,6 +378,19 @@ class SocialWaGDAT(nn.Module):
                 poses = decoder(x, rep(speed0), steps, self.dt)
         return poses.view(m, k, steps, POSE_DIM)
 
+    def _decoder_input(self, v_h: Tensor, inputs: _HistoryInputs, agent: Tensor) -> Tensor:
+        """The history encodings ``[M, D]`` the main decoder reads: ``v_h`` plus, with ``decoder.kinematic_skip``,
+        the linear map of the agents' own histories in their t0 frames (see ``DecoderConfig``)."""
+        if self.kinematic_skip is None:
+            return v_h
+        hist, mask = inputs.history[agent], inputs.mask[agent].to(v_h.dtype)  # [M, T_h, 4], [M, T_h]
+        origin, yaw = inputs.origin[agent], inputs.yaw[agent]
+        local = rotate(hist[..., XY] - origin[:, None], -yaw[:, None]) / 10.0  # [M, T_h, 2]
+        heading = wrap_angle(hist[..., HEADING] - yaw[:, None])
+        feats = torch.cat([local, heading[..., None], hist[..., SPEED, None] / 10.0], dim=-1) * mask[..., None]
+        feats = torch.cat([feats, mask[..., None]], dim=-1)  # [M, T_h, 5]
+        return v_h + self.kinematic_skip(feats.flatten(1))
+
     def _agent_dynamics(
         self, batch: SceneBatch, inputs: _HistoryInputs, agent: Tensor
     ) -> tuple[Tensor, Tensor, tuple[Tensor, Tensor]]:
@@ -447,7 +470,9 @@ class SocialWaGDAT(nn.Module):
             speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
             origin, yaw = inputs.origin[agent], inputs.yaw[agent]  # [M, 2], [M]
             if mode == "mean" and self.point_head is not None:
-                local = self._point_prediction(v_h, means, speed0, delta0, axles, steps).expand(-1, num_samples, -1, -1)
+                v_dec = self._decoder_input(v_h, inputs, agent)
+                local = self._point_prediction(v_h, v_dec, means, speed0, delta0, axles, steps)
+                local = local.expand(-1, num_samples, -1, -1)
                 return self._to_world(out, agent, local, origin, yaw)
             order = torch.argsort(logits, dim=-1, descending=True, stable=True)  # [M, C]: modes by weight
             if mode == "mean":  # the likeliest mode's mean (plus the point latent), one deterministic decode through
@@ -481,7 +506,9 @@ class SocialWaGDAT(nn.Module):
             if self.config.latent.sample_noise == "quantile":
                 noise = with_quantile_axis(noise, self._principal_latent_axis(logvar))
             z = reparameterize(mean, logvar, noise)
-            local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
+            local = self._decode(
+                self._decoder_input(v_h, inputs, agent), z, speed0, delta0, axles, steps
+            )  # [M, S, T, 3]
             if draws > num_samples:
                 with torch.profiler.record_function("select"):
                     method = sample_select or self.config.latent.sample_select
@@ -536,16 +563,18 @@ class SocialWaGDAT(nn.Module):
     def _point_prediction(
         self,
         v_h: Tensor,
+        v_dec: Tensor,
         means: Tensor,
         speed0: Tensor,
         delta0: Tensor,
         axles: tuple[Tensor, Tensor],
         steps: int,
     ) -> Tensor:
-        """``latent.point_head``'s single trajectory [M, 1, T, 3]: the modes' mean trajectories and the
-        constant-velocity one averaged with the head's weights (positions linearly, headings on the circle)."""
+        """``latent.point_head``'s single trajectory [M, 1, T, 3]: the modes' mean trajectories (decoded from
+        ``v_dec``, ``_decoder_input``) and the constant-velocity one averaged with the head's weights (read from
+        ``v_h``; positions linearly, headings on the circle)."""
         assert self.point_head is not None
-        modes = self._decode(v_h, means, speed0, delta0, axles, steps)  # [M, C, T, 3]
+        modes = self._decode(v_dec, means, speed0, delta0, axles, steps)  # [M, C, T, 3]
         candidates = torch.cat([modes, self._constant_velocity(speed0, steps)], dim=1)  # [M, C + 1, T, 3]
         return _weighted_poses(candidates, F.softmax(self.point_head(v_h), dim=-1))
 
@@ -566,7 +595,8 @@ class SocialWaGDAT(nn.Module):
         with c the mode nearest the posterior or the variety term's winner, ``loss.mode_assignment``; with
         ``loss.kl_free_bits`` the floored sum over dimensions of their mean over the agents), ``mmd``
         between the batch's posterior and prior samples, ``variety`` the best-of-K_train error of prior samples
-        (``loss.variety_distance``, plus ``loss.variety_final_weight`` times the last step's; 0 when disabled),
+        (``loss.variety_distance``, the steps weighed by ``loss.variety_early_weight``, plus
+        ``loss.variety_final_weight`` times the last step's; 0 when disabled),
         ``mode_ce`` the cross-entropy of the mode weights against the winning sample's mode (mixture prior only,
         else 0), ``point`` the ADE (m) of ``latent.point_head``'s average of the variety samples (its gradient
         reaches the head alone) or of ``latent.point_latent``'s single sample (else 0; added with
@@ -644,7 +674,9 @@ class SocialWaGDAT(nn.Module):
                 z = torch.cat([z, z_point], dim=1)
         ph = batch.history.new_zeros(())  # placeholder so every key exists
         speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
-        local = self._decode(v_h, z, speed0, delta0, axles, steps)  # [M, 1(+K)(+1), T_f, 3]
+        local = self._decode(
+            self._decoder_input(v_h, inputs, sel), z, speed0, delta0, axles, steps
+        )  # [M, 1(+K), T_f, 3]
         if self.point_decoder is not None:  # its own decoder, fed its own history encoding: [M, 1, T_f, 3] appended
             assert z_point is not None and v_p_all is not None
             point_local = self._decode(v_p_all[sel], z_point, speed0, delta0, axles, steps, self.point_decoder)
@@ -660,7 +692,11 @@ class SocialWaGDAT(nn.Module):
             point_sq, sq, local = sq[:, -1], sq[:, :-1], local[:, :-1]
         if use_variety:
             err = sq[:, 1:] if cfg.loss.variety_distance == "squared" else torch.sqrt(sq[:, 1:] + 1e-12)
-            per_sample = (err * m_f[:, None]).sum(-1) / m_f.sum(-1, keepdim=True)  # [M, K]
+            step_w = m_f
+            if cfg.loss.variety_early_weight > 0:  # 1 + w at the first step, falling linearly to 1 at the last
+                ramp = torch.linspace(1.0, 0.0, m_f.shape[-1], dtype=m_f.dtype, device=m_f.device)
+                step_w = m_f * (1.0 + cfg.loss.variety_early_weight * ramp)
+            per_sample = (err * step_w[:, None]).sum(-1) / step_w.sum(-1, keepdim=True)  # [M, K]
             if cfg.loss.variety_final_weight > 0:  # plus the error at each agent's last valid future step
                 last = metrics.last_valid_step(fmask[sel])  # [M]
                 final = err.gather(-1, last[:, None, None].expand(-1, err.shape[1], 1))[..., 0]  # [M, K]

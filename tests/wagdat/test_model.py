@@ -314,6 +314,48 @@ def test_variety_final_weight_adds_the_last_steps_error() -> None:
     assert terms[2.0] - terms[0.0] == pytest.approx(2 * (terms[1.0] - terms[0.0]), rel=1e-4)
 
 
+def test_variety_early_weight_is_a_weighted_mean_over_the_steps() -> None:
+    # One sample, every future step observed: each agent's term is sum_t e_t (1 + w r_t) / (T + w sum_t r_t) with
+    # r falling linearly from 1 to 0, so term(w) * (T + w T / 2) is linear in w; and the untrained model's errors
+    # grow with the horizon, so weighing the early steps more lowers the term.
+    batch = _batch(missing_prob=0.0)
+    steps = batch.future_mask.shape[-1]
+    terms = {}
+    for weight in (0.0, 1.0, 3.0):
+        model = _model(
+            "T", loss={"variety_samples": 1, "variety_distance": "euclidean", "variety_early_weight": weight}
+        )
+        torch.manual_seed(5)
+        terms[weight] = float(model.train().training_loss(batch)["variety"].detach())
+    scaled = {w: term * (steps + w * steps / 2) for w, term in terms.items()}
+    assert scaled[3.0] - scaled[0.0] == pytest.approx(3 * (scaled[1.0] - scaled[0.0]), rel=1e-4)
+    assert terms[3.0] < terms[1.0] < terms[0.0]
+    with pytest.raises(UserError, match="variety_early_weight"):
+        ModelConfig.from_dict({"loss": {"variety_early_weight": -1.0}})
+
+
+def test_kinematic_skip_starts_as_the_plain_decoder_and_keeps_the_invariances() -> None:
+    plain, batch = _model(), _batch()
+    skip = _model(decoder={"kinematic_skip": True})
+    missing = skip.load_state_dict(plain.state_dict(), strict=False).missing_keys
+    assert sorted(missing) == ["kinematic_skip.bias", "kinematic_skip.weight"]
+    torch.testing.assert_close(_seeded(skip, batch), _seeded(plain, batch))  # zero-initialised: a warm start
+    torch.nn.init.normal_(skip.kinematic_skip.weight, std=0.3)
+    out = _seeded(skip, batch)
+    assert not torch.allclose(out, _seeded(plain, batch), atol=1e-3)
+    # The features are in each agent's t0 frame: moving the scene moves the samples with it.
+    angle, shift = 0.7, torch.tensor([-20.0, 45.0])
+    hist = batch.history.clone()
+    hist[..., XY] = rotate(hist[..., XY], torch.tensor(angle)) + shift
+    hist[..., HEADING] = hist[..., HEADING] + angle
+    out_m = _seeded(skip, replace(batch.without_future(), history=hist))
+    real = batch.agent_mask
+    expected = rotate(out[..., :2], torch.tensor(angle)) + shift
+    torch.testing.assert_close(out_m[..., :2][real], expected[real], atol=2e-3, rtol=1e-4)
+    skip.train().training_loss(batch)["loss"].backward()
+    assert bool(skip.kinematic_skip.weight.grad.abs().sum() > 0)
+
+
 def test_padding_never_reaches_the_loss() -> None:
     model = _model().train()
     batch = _batch()
