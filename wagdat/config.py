@@ -307,6 +307,11 @@ class DecoderConfig:
             mean slip of turning vehicles -0.008 rad, where ``"centre"`` imposes 0.087 rad, 0.31 m sideways per
             0.5 s step), so ``"rear_axle"`` is the default; checkpoints saved before this option decode with
             ``"centre"``, what they were trained with.
+        first_step_steer_rate_scale: the first prediction step's steering-rate bound times this (1: as every
+            step; the later steps keep ``max_steer_rate_rps``): a faster first correction of the estimated initial
+            steering, which halves the bicycle's best fitted first second on the roundabout at 3
+            (``benchmarks/bicycle_fit.py --first-step-steer-rate-scale 3``). The steering angle itself stays within
+            its bound, so the samples' kinematic feasibility does not change.
         kinematic_skip: the main decoder also reads the agent's own history in its t0 frame (per observed step the
             position / 10 m, the heading relative to t0's, the speed / 10 m/s and the step's mask) through a
             linear layer added to the history encoding it decodes from (zero-initialised: a warm start decodes
@@ -332,6 +337,7 @@ class DecoderConfig:
     default_rear_axle_m: float = 1.35
     axle_length_fraction: float = 0.3
     reference_point: Literal["rear_axle", "centre"] = "rear_axle"
+    first_step_steer_rate_scale: float = 1.0
     kinematic_skip: bool = False
     displacement_cv_residual: bool = True
     heading_min_step_m: float = 0.05
@@ -345,6 +351,7 @@ class DecoderConfig:
             "max_accel_mps2",
             "max_decel_mps2",
             "max_steer_rate_rps",
+            "first_step_steer_rate_scale",
             "default_rear_axle_m",
             "axle_length_fraction",
         ):

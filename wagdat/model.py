@@ -186,6 +186,7 @@ class SocialWaGDAT(nn.Module):
                 dec.max_yaw_rate_rps or None,
                 dec.initial_steer_offset_rad,
                 d_h,
+                first_step_steer_rate_scale=dec.first_step_steer_rate_scale,
             )
         else:
             self.decoder = DisplacementDecoder(

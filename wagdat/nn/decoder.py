@@ -147,6 +147,7 @@ class BicycleDecoder(nn.Module):
         max_yaw_rate: float | None = None,
         initial_steer_offset: float = 0.0,
         steer_input_dim: int | None = None,
+        first_step_steer_rate_scale: float = 1.0,
     ) -> None:
         super().__init__()
         self.core = _GRUCore(in_dim, hidden, 2, input_every_step)
@@ -170,6 +171,7 @@ class BicycleDecoder(nn.Module):
         self.max_accel, self.max_decel, self.max_steer_rate = max_accel, max_decel, max_steer_rate
         self.max_steer, self.substeps, self.max_lat_accel = max_steer, substeps, max_lat_accel
         self.max_yaw_rate = max_yaw_rate
+        self.first_step_steer_rate_scale = first_step_steer_rate_scale
         # Zero initial controls: the untrained decoder rolls the bicycle on at constant speed and steering.
         # Even a small random head (std 1e-2) integrates, over 10 steps of 0.5 s, to metres of error on every
         # agent (measured: ADE 6.9 m against 2.0 m with a zero head on a training batch), which the first
@@ -189,7 +191,14 @@ class BicycleDecoder(nn.Module):
             offset = share * bound * (self.initial_steer_offset / self.max_steer)
             delta = torch.maximum(torch.minimum(initial.delta + offset, bound), -bound)
             initial = BicycleState(x=initial.x, y=initial.y, psi=initial.psi, v=initial.v, delta=delta)
-        controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
+        scale = self.first_step_steer_rate_scale
+        if scale != 1.0:  # a faster first correction: the first step's rate is scale * bound * tanh(raw / scale),
+            # the same slope at 0 as the other steps', so a model trained without it keeps its small corrections
+            first = torch.ones_like(raw[:1])  # [1, T, 2]
+            first[0, 0, STEER_RATE] = scale
+            controls = saturate(raw / first, self.max_accel, self.max_decel, self.max_steer_rate) * first
+        else:
+            controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
         limits = (self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate, self.max_yaw_rate)
         if torch.is_grad_enabled() or controls.device.type != "cpu" or not self.numpy_inference:
             poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, *limits)

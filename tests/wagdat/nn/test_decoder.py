@@ -142,3 +142,33 @@ def test_learned_initial_steering_starts_as_the_estimate_and_stays_within_the_sp
     want, _ = rollout_bicycle_states(by_hand, controls, 0.5, l_f, l_r, 0.6, 2, 4.0, True, 1.0)
     poses, _, _ = learned(x, init, l_f, l_r, 10, 0.5)
     torch.testing.assert_close(poses, want, atol=1e-5, rtol=1e-5)
+
+
+def test_first_step_steering_rate_scale_widens_the_first_bound_alone_with_the_same_slope() -> None:
+    torch.manual_seed(5)
+    m = 16
+    zeros = torch.zeros(m)
+    init = BicycleState(x=zeros, y=zeros, psi=zeros, v=torch.full((m,), 8.0), delta=zeros)
+    axle = torch.full((m,), 1.4)
+    x = torch.randn(m, 6)
+    plain = BicycleDecoder(in_dim=6, hidden=16, max_steer_rate=0.4)
+    fast = BicycleDecoder(in_dim=6, hidden=16, max_steer_rate=0.4, first_step_steer_rate_scale=3.0)
+    fast.load_state_dict(plain.state_dict())
+
+    def controls(dec: BicycleDecoder) -> torch.Tensor:
+        return dec(x, init, axle, axle, 6, 0.5)[1]  # [M, T, 2]
+
+    with torch.no_grad():  # tiny raw outputs: the same controls (the slope at 0 is kept)
+        for dec in (plain, fast):
+            dec.core.head.bias.fill_(1e-3)
+    torch.testing.assert_close(controls(fast), controls(plain), atol=1e-9, rtol=1e-6)
+    with torch.no_grad():  # saturated: the first step's rate reaches past the bound, within 3x it; the rest as before
+        big = torch.randn_like(plain.core.head.weight) * 1e4
+        for dec in (plain, fast):
+            dec.core.head.weight.copy_(big)
+    with torch.no_grad():
+        fast_c, plain_c = controls(fast), controls(plain)
+    assert bool((fast_c[:, 0, 1].abs() <= 1.2 + 1e-6).all()) and float(fast_c[:, 0, 1].abs().max()) > 1.1
+    assert bool((plain_c[..., 1].abs() <= 0.4 + 1e-6).all())
+    torch.testing.assert_close(fast_c[:, 1:], plain_c[:, 1:])
+    torch.testing.assert_close(fast_c[:, 0, 0], plain_c[:, 0, 0])  # the acceleration untouched
