@@ -311,12 +311,15 @@ class DecoderConfig:
             step; the later steps keep ``max_steer_rate_rps``): a faster first correction of the estimated initial
             steering, which halves the bicycle's best fitted first second on the roundabout at 3
             (``benchmarks/bicycle_fit.py --first-step-steer-rate-scale 3``). The steering angle itself stays within
-            its bound, so the samples' kinematic feasibility does not change.
+            its bound, so the samples' kinematic feasibility does not change. Written as ``scale * bound *
+            tanh(raw / scale)``: the same slope at 0 as the other steps. Two epochs from the shipped weights at 3
+            (``vehicles_ft28_first3.toml``): minADE_20 -3.5 % at 5 s on the roundabout (RESULTS.md).
         kinematic_skip: the main decoder also reads the agent's own history in its t0 frame (per observed step the
             position / 10 m, the heading relative to t0's, the speed / 10 m/s and the step's mask) through a
             linear layer added to the history encoding it decodes from (zero-initialised: a warm start decodes
-            as before). Our addition: the pooled graph encoding carries the turn's trend (tightening or
-            unwinding) poorly, which MM-MLP reads from the same numbers.
+            as before). Our addition, to test whether the pooled graph encoding carries the turn's trend
+            (tightening or unwinding) poorly, as MM-MLP reads it from the same numbers: two epochs from the
+            shipped weights moved nothing (``vehicles_ft28_skip.toml``, RESULTS.md).
         displacement_cv_residual: the displacement decoder predicts the residual on top of the constant-velocity
             displacement (our addition: it starts training from a sane prior).
         heading_min_step_m: the displacement decoder keeps the previous heading when a step moves less than this

@@ -392,6 +392,11 @@ class SocialWaGDAT(nn.Module):
         feats = torch.cat([feats, mask[..., None]], dim=-1)  # [M, T_h, 5]
         return v_h + self.kinematic_skip(feats.flatten(1))
 
+    def _point_decoder_input(self, v_p: Tensor, inputs: _HistoryInputs, agent: Tensor) -> Tensor:
+        """What the single sample decodes from: ``latent.point_decoder`` reads ``v_p [M, D]`` as it is; without
+        it the single sample goes through the main decoder, which reads ``_decoder_input``."""
+        return v_p if self.point_decoder is not None else self._decoder_input(v_p, inputs, agent)
+
     def _agent_dynamics(
         self, batch: SceneBatch, inputs: _HistoryInputs, agent: Tensor
     ) -> tuple[Tensor, Tensor, tuple[Tensor, Tensor]]:
@@ -484,7 +489,8 @@ class SocialWaGDAT(nn.Module):
                     z = self._point_latent_sample(v_p, means, logits)  # [M, 1, Z]
                 else:
                     z = means.gather(1, order[:, :1, None].expand(m, 1, zdim))
-                local = self._decode(v_p, z, speed0, delta0, axles, steps, self.point_decoder)
+                v_in = self._point_decoder_input(v_p, inputs, agent)
+                local = self._decode(v_in, z, speed0, delta0, axles, steps, self.point_decoder)
                 return self._to_world(out, agent, local.expand(-1, num_samples, -1, -1), origin, yaw)
             # latent.sample_select = "kmeans" or "kmedoids": draw S candidates, keep K representatives (below).
             draws = self.candidate_count(num_samples, sample_select)
@@ -507,9 +513,8 @@ class SocialWaGDAT(nn.Module):
             if self.config.latent.sample_noise == "quantile":
                 noise = with_quantile_axis(noise, self._principal_latent_axis(logvar))
             z = reparameterize(mean, logvar, noise)
-            local = self._decode(
-                self._decoder_input(v_h, inputs, agent), z, speed0, delta0, axles, steps
-            )  # [M, S, T, 3]
+            v_dec = self._decoder_input(v_h, inputs, agent)
+            local = self._decode(v_dec, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
             if draws > num_samples:
                 with torch.profiler.record_function("select"):
                     method = sample_select or self.config.latent.sample_select
@@ -675,9 +680,8 @@ class SocialWaGDAT(nn.Module):
                 z = torch.cat([z, z_point], dim=1)
         ph = batch.history.new_zeros(())  # placeholder so every key exists
         speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
-        local = self._decode(
-            self._decoder_input(v_h, inputs, sel), z, speed0, delta0, axles, steps
-        )  # [M, 1(+K), T_f, 3]
+        v_dec = self._decoder_input(v_h, inputs, sel)
+        local = self._decode(v_dec, z, speed0, delta0, axles, steps)  # [M, 1(+K)(+1), T_f, 3]
         if self.point_decoder is not None:  # its own decoder, fed its own history encoding: [M, 1, T_f, 3] appended
             assert z_point is not None and v_p_all is not None
             point_local = self._decode(v_p_all[sel], z_point, speed0, delta0, axles, steps, self.point_decoder)
@@ -769,7 +773,8 @@ class SocialWaGDAT(nn.Module):
             means_p, _, logits_p = self._prior(v_h_all[sel])
             speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
         z_point = self._point_latent_sample(v_p, means_p, logits_p)  # [M, 1, Z]
-        local = self._decode(v_p, z_point, speed0, delta0, axles, steps, self.point_decoder)[:, 0]  # [M, T_f, 3]
+        v_in = self._point_decoder_input(v_p, inputs, sel)
+        local = self._decode(v_in, z_point, speed0, delta0, axles, steps, self.point_decoder)[:, 0]  # [M, T_f, 3]
         target = self._local_target(future, origin, yaw, sel)
         m_f = fmask[sel].to(target.dtype)
         dist = torch.sqrt(((local[..., :2] - target) ** 2).sum(-1) + 1e-12)  # [M, T_f]

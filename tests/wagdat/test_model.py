@@ -356,6 +356,18 @@ def test_kinematic_skip_starts_as_the_plain_decoder_and_keeps_the_invariances() 
     assert bool(skip.kinematic_skip.weight.grad.abs().sum() > 0)
 
 
+@pytest.mark.parametrize("own_decoder", [False, True])
+def test_the_single_sample_reads_the_kinematic_skip_where_it_goes_through_the_main_decoder(own_decoder: bool) -> None:
+    # As training decodes it: the point latent through the main decoder (with the skip), or its own decoder (without).
+    latent = {"point_latent": True, "point_decoder": own_decoder}
+    model, batch = _model(decoder={"kinematic_skip": True}, latent=latent), _batch()
+    assert model.kinematic_skip is not None
+    before = model.predict(batch, 2, mode="mean")
+    torch.nn.init.normal_(model.kinematic_skip.weight, std=0.3)
+    after = model.predict(batch, 2, mode="mean")
+    assert torch.allclose(after, before) == own_decoder
+
+
 def test_padding_never_reaches_the_loss() -> None:
     model = _model().train()
     batch = _batch()
