@@ -63,8 +63,12 @@ def _fit(
     params = [raw, delta] if free_initial_steer else [raw]
     opt = torch.optim.LBFGS(params, lr=1, max_iter=iterations, history_size=20, line_search_fn="strong_wolfe")
 
+    # The first step's steering-rate bound, scaled after the tanh: the rates it reaches are the decoder's
+    # (saturate's first_step_rate_scale, which scales inside it to keep the slope at 0 for a warm start), but the
+    # raw control stays on the other steps' scale, which L-BFGS fits better (session 28, 300 iterations: 0.036
+    # against 0.043 m over all vehicles, 0.169 against 0.227 m from 0.1 rad, with the scale inside).
     first = torch.ones(t, 2)
-    first[0, 1] = first_rate_scale  # the first step's steering-rate bound, scaled
+    first[0, 1] = first_rate_scale
 
     def rollout() -> torch.Tensor:
         state = BicycleState(x=zeros, y=zeros, psi=zeros, v=speed0, delta=delta)

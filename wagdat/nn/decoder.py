@@ -14,24 +14,35 @@ from wagdat.dynamics import BicycleState, rollout_bicycle_states, steering_bound
 from wagdat.layout import ACCEL, STEER_RATE
 
 
-def saturate(raw: Tensor, max_accel: float, max_decel: float, max_steer_rate: float) -> Tensor:
+def saturate(
+    raw: Tensor, max_accel: float, max_decel: float, max_steer_rate: float, first_step_rate_scale: float = 1.0
+) -> Tensor:
     """Map raw GRU outputs to bounded controls with scaled tanh (differentiable, strictly inside the bounds).
 
     Args:
-        raw: [..., 2] unbounded.
+        raw: [..., 2] unbounded; [..., T, 2] with ``first_step_rate_scale``.
         max_accel: m/s^2 (upper bound of the acceleration).
         max_decel: m/s^2, positive (the acceleration's lower bound is ``-max_decel``).
         max_steer_rate: rad/s (bound of |steering rate|).
+        first_step_rate_scale: the first step's steering-rate bound is this times ``max_steer_rate``, as
+            ``scale * max_steer_rate * tanh(raw / scale)``: the same slope at 0 as the other steps
+            (``DecoderConfig.first_step_steer_rate_scale``).
 
     Returns:
         [..., 2] (``layout.CONTROL_FIELDS``): acceleration in (-max_decel, max_accel), steering rate in
-        (-max_steer_rate, max_steer_rate). A raw output of 0 gives zero controls.
+        (-max_steer_rate, max_steer_rate) (the first step's scaled). A raw output of 0 gives zero controls.
     """
+    rate_bound: Tensor | float = max_steer_rate
+    if first_step_rate_scale != 1.0:
+        scale = torch.ones(raw.shape[-2], dtype=raw.dtype, device=raw.device)  # [T]
+        scale[0] = first_step_rate_scale
+        raw = torch.stack([raw[..., ACCEL], raw[..., STEER_RATE] / scale], dim=-1)
+        rate_bound = max_steer_rate * scale
     t = torch.tanh(raw)
     a = t[..., ACCEL]
     # Asymmetric bounds around 0: tanh scaled by max_accel above 0 and by max_decel below.
     accel = torch.where(a >= 0, a * max_accel, a * max_decel)
-    rate = t[..., STEER_RATE] * max_steer_rate
+    rate = t[..., STEER_RATE] * rate_bound
     return torch.stack([accel, rate], dim=-1)
 
 
@@ -191,14 +202,10 @@ class BicycleDecoder(nn.Module):
             offset = share * bound * (self.initial_steer_offset / self.max_steer)
             delta = torch.maximum(torch.minimum(initial.delta + offset, bound), -bound)
             initial = BicycleState(x=initial.x, y=initial.y, psi=initial.psi, v=initial.v, delta=delta)
-        scale = self.first_step_steer_rate_scale
-        if scale != 1.0:  # a faster first correction: the first step's rate is scale * bound * tanh(raw / scale),
-            # the same slope at 0 as the other steps', so a model trained without it keeps its small corrections
-            first = torch.ones_like(raw[:1])  # [1, T, 2]
-            first[0, 0, STEER_RATE] = scale
-            controls = saturate(raw / first, self.max_accel, self.max_decel, self.max_steer_rate) * first
-        else:
-            controls = saturate(raw, self.max_accel, self.max_decel, self.max_steer_rate)
+        # A first step's scaled rate bound keeps the slope at 0, so a model trained without it keeps its small
+        # corrections (a faster first correction of the estimated steering, DecoderConfig).
+        rates = (self.max_steer_rate, self.first_step_steer_rate_scale)
+        controls = saturate(raw, self.max_accel, self.max_decel, *rates)
         limits = (self.max_steer, self.substeps, self.max_lat_accel, self.scale_steer_rate, self.max_yaw_rate)
         if torch.is_grad_enabled() or controls.device.type != "cpu" or not self.numpy_inference:
             poses, states = rollout_bicycle_states(initial, controls, dt, l_f, l_r, *limits)
