@@ -161,6 +161,12 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         epochs: int | None = typer.Option(None, "--epochs", help="Total epochs (overrides the config epochs)."),
         seed: int | None = typer.Option(None, "--seed", help="Overrides [train] seed."),
         threads: int | None = typer.Option(None, "--threads", help="torch threads (overrides the config threads)."),
+        max_minutes: float | None = typer.Option(
+            None,
+            "--max-minutes",
+            help="Wall-clock budget in minutes, 0 for none (overrides [train] max_train_minutes). It counts over "
+            "every --resume: raise it to continue a run that its budget stopped.",
+        ),
         device: str = typer.Option("auto", "--device", help="auto (GPU when present), cpu or cuda."),
         init_from: Path | None = typer.Option(
             None,
@@ -183,6 +189,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             epochs=epochs,
             seed=seed,
             threads=threads,
+            max_train_minutes=max_minutes,
             device=device,
             config_source=str(config) if config is not None else None,
             init_from=init_from,

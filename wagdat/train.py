@@ -849,6 +849,7 @@ def train(
     epochs: int | None = None,
     seed: int | None = None,
     threads: int | None = None,
+    max_train_minutes: float | None = None,
     device: str = "auto",
     config_source: str | None = None,
     init_from: str | os.PathLike | None = None,
@@ -860,7 +861,8 @@ def train(
         config: the training config; ``None`` only with ``resume`` (the stored one is used).
         out_dir: where ``best.pt``, ``last.pt``, ``train_state.pt``, ``history.json``, ``loss.png`` go.
         resume: continue from ``out_dir/last.pt`` and ``out_dir/train_state.pt``; ``epochs`` is the total.
-        epochs, seed, threads: override the config's ``[train]`` values.
+        epochs, seed, threads, max_train_minutes: override the config's ``[train]`` values (the budget counts
+            over every ``resume``: raise it to continue a run that its budget stopped).
         device: ``auto`` (GPU if present), ``cpu`` or ``cuda``.
         config_source: the config file's path, recorded in the checkpoints' meta.
         init_from: a checkpoint of the same model to start from (a new run, not ``resume``): every parameter
@@ -888,7 +890,7 @@ def train(
             config = TrainConfig.from_dict(resume_state["config"], source=str(out_dir / STATE_FILE))
     if config is None:
         raise UserError("--config is required (unless --resume continues a run)")
-    config = config.replace_train(epochs=epochs, seed=seed, threads=threads)
+    config = config.replace_train(epochs=epochs, seed=seed, threads=threads, max_train_minutes=max_train_minutes)
     settings = config.train
     cls = model_class(config.model.name)  # UserError for an unknown name, before any heavy work
 

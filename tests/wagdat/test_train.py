@@ -493,6 +493,12 @@ def test_early_stopping_and_time_budget(dataset: Path, tmp_path: Path) -> None:
     result = train(dataset, budget.replace_train(epochs=5), tmp_path / "b", device="cpu")
     assert result.stopped_because.startswith("time budget") and result.epochs_done == 1
     assert (tmp_path / "b" / "best.pt").is_file()
+    # the budget counts over every resume: raising it (--max-minutes; 0 is none) continues the run
+    args = ["train", "--dataset", str(dataset), "--out", str(tmp_path / "b"), "--resume", "--epochs", "3"]
+    assert run_cli([*args, "--max-minutes", "-1"]) == 2  # a clear error, the run untouched
+    assert run_cli([*args, "--max-minutes", "0"]) == 0
+    state = torch.load(tmp_path / "b" / "train_state.pt", weights_only=True)
+    assert state["stopped_because"] == "epochs done" and state["epoch"] == 3
 
 
 def test_budget_cosine_lr_falls_from_lr_to_its_final_share() -> None:
