@@ -112,9 +112,12 @@ def read_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
         raise UserError(
             f"{path}: checkpoint format version {payload['format_version']}, this wagdat reads versions {readable}"
         )
+    stored = payload["format_version"]
     while payload["format_version"] in _UPGRADES:
         defaults, version = _UPGRADES[payload["format_version"]]
         payload = _upgrade(payload, defaults, version)
+    if payload["format_version"] != stored:
+        payload["upgraded_from"] = stored
     for key in ("predictor", "config", "state_dict"):
         if key not in payload:
             raise UserError(f"{path}: checkpoint has no {key!r}")
@@ -257,3 +260,115 @@ def average_checkpoints(sources: list[str | os.PathLike], target: str | os.PathL
     versions = [first[1]] + [version for _, version in rest]
     meta = {**base.get("meta", {}), "average": {"sources": [str(p) for p in sources], "from_versions": versions}}
     return save_checkpoint(target, base["predictor"], base["config"], state_dict, base.get("extra", {}), meta)
+
+
+def describe_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
+    """What the checkpoint at ``path`` holds, as plain JSON-able data (``wagdat checkpoint info``): its version,
+    format, size, parameter count, data settings (``kind``, ``dt``, steps), context maps, the resolved model config
+    (every default filled in), and the training record (``meta``: dataset, config file, epochs, best validation
+    figures, and the ``average`` / ``sampling`` steps that made it).
+
+    Raises:
+        UserError: a missing or unreadable checkpoint, or one that does not build (named, as ``load_predictor``).
+    """
+    path = Path(path)
+    payload, version = read_checkpoint(path)
+    extra = payload.get("extra") or {}
+    model = build_model(path, payload["predictor"], payload["config"], extra, payload["state_dict"])
+    maps = extra.get("context_maps") or {}
+    return {
+        "path": str(path),
+        "predictor": payload["predictor"],
+        "version": version,
+        "format_version": payload.get("upgraded_from", payload["format_version"]),
+        "size_bytes": path.stat().st_size,
+        "parameters": sum(int(p.numel()) for p in model.parameters()),
+        "data": {k: extra[k] for k in ("kind", "dt", "history_steps", "horizon_steps") if k in extra},
+        "context_maps": {
+            name: {"cells": list(m["density"].shape), "resolution_m": float(m["resolution"])}
+            for name, m in maps.items()
+        },
+        "patch_spec": extra.get("patch_spec"),
+        "config": model.config_dict(),
+        "meta": _plain(payload.get("meta") or {}),
+    }
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with tensors replaced by lists (a checkpoint's ``meta`` holds plain data; this keeps it so)."""
+    if isinstance(value, torch.Tensor):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def format_description(info: dict[str, Any]) -> str:
+    """``describe_checkpoint``'s result as a few aligned lines for a terminal."""
+    lines = [
+        (
+            "model",
+            f"{info['predictor']}, version {info['version']} (format {info['format_version']}, "
+            f"{info['size_bytes'] / 1e6:.1f} MB, {info['parameters']:,} parameters)",
+        )
+    ]
+    data = info["data"]
+    if data:
+        dt = float(data.get("dt", 0.0))
+        steps = []
+        if "history_steps" in data:  # points up to t0, so one interval fewer than points
+            steps.append(f"history {data['history_steps']} points ({(data['history_steps'] - 1) * dt:g} s to t0)")
+        if "horizon_steps" in data:
+            steps.append(f"horizon {data['horizon_steps']} steps ({data['horizon_steps'] * dt:g} s)")
+        lines.append(("data", ", ".join([str(data.get("kind", "?")), f"dt {dt:g} s", *steps])))
+    maps = info["context_maps"]
+    if maps:
+        bins = sorted({m["resolution_m"] for m in maps.values()})
+        text = f"{len(maps)} maps ({', '.join(sorted(maps))}; {'/'.join(f'{b:g}' for b in bins)} m bins)"
+        patch = info.get("patch_spec") or {}
+        if patch:
+            text += (
+                f"; patches of {patch['size']} x {patch['size']} cells at {patch['resolution']:g} m, "
+                f"{patch['forward_offset']:g} m ahead"
+            )
+        lines.append(("context", text))
+    config = info["config"]
+    latent = config.get("latent") or {}
+    if "variant" in config:
+        text = f"variant {config['variant']}"
+        if latent:
+            text += "; samples " + ", ".join(f"{k.removeprefix('sample_')} {latent[k]}" for k in SAMPLING_KEYS)
+        lines.append(("config", text))
+    meta = info["meta"]
+    if "epochs" in meta or "dataset" in meta:
+        minutes = f", {meta['wall_time_s'] / 60:.1f} min" if "wall_time_s" in meta else ""
+        where = f" on {meta['device']} x {meta.get('world_size', 1)}" if "device" in meta else ""
+        lines.append(
+            (
+                "trained",
+                f"on {meta.get('dataset', '?')} with {meta.get('config_file') or 'a config'}: "
+                f"{meta.get('epochs', '?')} epochs{minutes}{where}",
+            )
+        )
+    else:
+        lines.append(("trained", "no training record"))
+    best = meta.get("best") or {}
+    figures = [f"{k} {v:.3f} m" for k, v in best.items() if k not in ("epoch", "val_agents") and isinstance(v, float)]
+    if figures:
+        agents = f" ({int(best['val_agents']):,} validation agents)" if "val_agents" in best else ""
+        lines.append(("best", f"epoch {best.get('epoch', '?')}: {', '.join(figures)}{agents}"))
+    average = meta.get("average")
+    if average:
+        sources = ", ".join(
+            f"{s} ({v})" for s, v in zip(average.get("sources", []), average.get("from_versions", []), strict=False)
+        )
+        lines.append(
+            ("averaged", f"the mean of {len(average.get('sources', []))}: {sources} (record above: the first's)")
+        )
+    sampling = meta.get("sampling")
+    if sampling:
+        lines.append(("sampling", f"set by wagdat checkpoint sampling, from version {sampling.get('from_version')}"))
+    width = max(len(k) for k, _ in lines)
+    return "\n".join([info["path"], *(f"  {k:<{width}}  {v}" for k, v in lines)])

@@ -13,7 +13,9 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
     """Add ``train`` and ``evaluate`` to the root app, and the ``pedestrians`` and ``checkpoint`` groups."""
     peds = typer.Typer(help="ETH/UCY: train the leave-one-scene-out folds, evaluate them (Table 1).")
     app.add_typer(peds, name="pedestrians", no_args_is_help=True)
-    ckpt = typer.Typer(help="Trained checkpoints: change how they sample, average fine-tunes, without retraining.")
+    ckpt = typer.Typer(
+        help="Trained checkpoints: what they hold, change how they sample, average fine-tunes, without retraining."
+    )
     app.add_typer(ckpt, name="checkpoint", no_args_is_help=True)
 
     @ckpt.command("sampling")
@@ -64,6 +66,22 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
 
         version = average_checkpoints(list(sources), out)
         typer.echo(f"wrote {out} (version {version}, the mean of {len(sources)} checkpoints' weights)")
+
+    @ckpt.command("info")
+    def checkpoint_info(
+        paths: list[Path] = typer.Argument(..., help="One or more checkpoints."),
+        as_json: bool = typer.Option(False, "--json", help="Print JSON (a list, one object per checkpoint)."),
+    ) -> None:
+        """What a checkpoint holds: version, data settings, context maps, resolved config, training record."""
+        import json
+
+        from wagdat.checkpoint import describe_checkpoint, format_description
+
+        infos = [describe_checkpoint(p) for p in paths]
+        if as_json:
+            typer.echo(json.dumps(infos, indent=2))
+        else:
+            typer.echo("\n\n".join(format_description(i) for i in infos))
 
     @peds.command("train")
     def pedestrians_train(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Callable
 from dataclasses import replace
@@ -768,6 +769,37 @@ def test_checkpoint_average_command_writes_the_mean_of_the_weights(tmp_path, cap
         assert _cli("checkpoint", "average", *paths, "--out", str(tmp_path / "bad.pt")) == 2
         assert message in capsys.readouterr().err
     assert not (tmp_path / "bad.pt").exists()
+
+
+def test_checkpoint_info_command_describes_what_a_checkpoint_holds(tmp_path, capsys) -> None:
+    meta = {"dataset": "data/x", "config_file": "c.toml", "epochs": 3, "wall_time_s": 90.0, "device": "cpu"}
+    meta["best"] = {"epoch": 2, "minADE_20": 0.5, "ADE_1": 1.25, "val_agents": 40.0}
+    trained, plain = _model(latent={"sample_noise": "sobol"}), _model()
+    save_model(tmp_path / "a.pt", "wagdat", trained, meta)
+    save_model(tmp_path / "b.pt", "wagdat", plain)
+    paths = [str(tmp_path / n) for n in ("a.pt", "b.pt")]
+    assert _cli("checkpoint", "average", *paths, "--out", str(tmp_path / "s.pt")) == 0
+    capsys.readouterr()
+    assert _cli("checkpoint", "info", paths[0], str(tmp_path / "s.pt")) == 0
+    out = capsys.readouterr().out
+    version = load_predictor(tmp_path / "a.pt").info.version
+    params = sum(p.numel() for p in trained.parameters())
+    assert f"wagdat, version {version} (format 3, " in out and f"{params:,} parameters" in out
+    assert f"history {EXTRA['history_steps']} points" in out and f"horizon {EXTRA['horizon_steps']} steps" in out
+    assert "noise sobol" in out and "select iid" in out  # the resolved config: defaults filled in
+    assert "on data/x with c.toml: 3 epochs, 1.5 min on cpu x 1" in out
+    assert "epoch 2: minADE_20 0.500 m, ADE_1 1.250 m (40 validation agents)" in out
+    assert f"the mean of 2: {paths[0]} ({version})" in out
+    assert _cli("checkpoint", "info", "--json", paths[1]) == 0
+    (info,) = json.loads(capsys.readouterr().out)
+    assert info["config"] == plain.config_dict() and info["parameters"] == params and info["meta"] == {}
+    assert info["data"] == {"kind": "vehicle", **EXTRA}
+    # Bad input: one line naming the file, exit 2.
+    (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
+    for name, message in (("missing.pt", "checkpoint not found"), ("junk.pt", "not a readable checkpoint")):
+        assert _cli("checkpoint", "info", str(tmp_path / name)) == 2
+        err = capsys.readouterr().err
+        assert message in err and name in err and "Traceback" not in err
 
 
 def test_progress_order_pairs_the_agents_samples_by_distance_and_keeps_each_set(tmp_path) -> None:
