@@ -355,7 +355,7 @@ def format_description(info: dict[str, Any]) -> str:
     else:
         lines.append(("trained", "no training record"))
     best = meta.get("best") or {}
-    figures = [f"{k} {v:.3f} m" for k, v in best.items() if k not in ("epoch", "val_agents") and isinstance(v, float)]
+    figures = [f"{k} {v:.3f} m" for k, v in best.items() if ("ADE" in k or "FDE" in k) and isinstance(v, float)]
     if figures:
         agents = f" ({int(best['val_agents']):,} validation agents)" if "val_agents" in best else ""
         lines.append(("best", f"epoch {best.get('epoch', '?')}: {', '.join(figures)}{agents}"))
