@@ -263,10 +263,10 @@ def average_checkpoints(sources: list[str | os.PathLike], target: str | os.PathL
 
 
 def describe_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
-    """What the checkpoint at ``path`` holds, as plain JSON-able data (``wagdat checkpoint info``): its version,
-    format, size, parameter count, data settings (``kind``, ``dt``, steps), context maps, the resolved model config
-    (every default filled in), and the training record (``meta``: dataset, config file, epochs, best validation
-    figures, and the ``average`` / ``sampling`` steps that made it).
+    """What the checkpoint at ``path`` holds, as plain data (``wagdat checkpoint info``): its version, format,
+    size, parameter count, data settings (``kind``, ``dt``, steps), context maps, the resolved model config (every
+    default filled in), and the training record (``meta`` as stored, JSON-clean as wagdat writes it: dataset,
+    config file, epochs, best validation figures, and the ``average`` / ``sampling`` steps that made it).
 
     Raises:
         UserError: a missing or unreadable checkpoint, or one that does not build (named, as ``load_predictor``).
@@ -290,19 +290,8 @@ def describe_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
         },
         "patch_spec": extra.get("patch_spec"),
         "config": model.config_dict(),
-        "meta": _plain(payload.get("meta") or {}),
+        "meta": payload.get("meta") or {},
     }
-
-
-def _plain(value: Any) -> Any:
-    """``value`` with tensors replaced by lists (a checkpoint's ``meta`` holds plain data; this keeps it so)."""
-    if isinstance(value, torch.Tensor):
-        return value.tolist()
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    return value
 
 
 def format_description(info: dict[str, Any]) -> str:

@@ -79,7 +79,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
 
         infos = [describe_checkpoint(p) for p in paths]
         if as_json:
-            typer.echo(json.dumps(infos, indent=2))
+            typer.echo(json.dumps(infos, indent=2, default=str))  # default: a foreign meta's odd values
         else:
             typer.echo("\n\n".join(format_description(i) for i in infos))
 

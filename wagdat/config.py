@@ -313,7 +313,9 @@ class DecoderConfig:
             (``benchmarks/bicycle_fit.py --first-step-steer-rate-scale 3``). The steering angle itself stays within
             its bound, so the samples' kinematic feasibility does not change. Written as ``scale * bound *
             tanh(raw / scale)``: the same slope at 0 as the other steps. Two epochs from the shipped weights at 3
-            (``vehicles_ft28_first3.toml``): minADE_20 -3.5 % at 5 s on the roundabout (RESULTS.md).
+            (``vehicles_ft28_first3.toml``): minADE_20 -3.5 % at 5 s on the roundabout; a soup of five such
+            fine-tunes (``vehicles_ft29_*.toml``) -2.6 % there, -0.9 % on the intersection, +2.8 % on the highway
+            (RESULTS.md, "A soup with the faster first step").
         kinematic_skip: the main decoder also reads the agent's own history in its t0 frame (per observed step the
             position / 10 m, the heading relative to t0's, the speed / 10 m/s and the step's mask) through a
             linear layer added to the history encoding it decodes from (zero-initialised: a warm start decodes
