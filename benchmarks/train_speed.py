@@ -11,8 +11,9 @@ and the number of epochs that fit its ``max_train_minutes`` budget. Prints a Mar
 
 With ``--reference`` every config is also timed with the plain forms that the model's fast paths replaced (every
 Context CNN layer through ``Conv2d``, ``F.affine_grid`` for the context patches' grids, the topological attention's
-energy and softmax through autograd), alternating with the shipped code for ``--rounds`` rounds in one run, and
-the ratio of the medians is printed (the GRU's split gates have no switch and run in both).
+energy and softmax through autograd, S-LSTM's social pooling through the dense grid), alternating with the
+shipped code for ``--rounds`` rounds in one run, and the ratio of the medians is printed (the GRU's split gates have
+no switch and run in both).
 
 Each config trains what ``wagdat train`` trains (``[train] train_only``), through the loss it picks: the single
 sample's term alone (``SocialWaGDAT.point_loss``) where only the single sample's parts learn. ``--full-loss`` times
@@ -33,6 +34,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
+import wagdat.baselines.slstm as slstm_module
 import wagdat.data.context as context_module
 import wagdat.nn.attention as attention_module
 import wagdat.nn.features as features_module
@@ -62,17 +64,44 @@ def _autograd_kernel_attention(
     return attention_module.masked_softmax(-energy, allowed[:, None].expand(g, h, n, n), dim=-1)
 
 
+def _dense_embed_grid_pool(  # type: ignore[no-untyped-def]
+    h: Tensor, pos: Tensor, valid: Tensor, heading: Tensor, grid_size: int, cell_size: float, linear
+) -> Tensor:
+    """S-LSTM's pooling as it was before ``embed_grid_pool``: a one-hot cell assignment [B, N, N, G*G], one
+    ``einsum`` into the dense grid [B, N, G*G*H], then the linear layer on it."""
+    b, n, hid = h.shape
+    g = grid_size
+    rel = slstm_module.relative_positions(pos.detach(), heading.detach())
+    cell = torch.floor(rel / cell_size + g / 2).long()
+    inside = ((cell >= 0) & (cell < g)).all(-1)
+    inside &= valid[:, :, None] & valid[:, None, :] & ~torch.eye(n, dtype=torch.bool, device=h.device)
+    idx = (cell[..., 0] * g + cell[..., 1]).clamp(0, g * g - 1)
+    onehot = F.one_hot(idx, g * g).to(h.dtype) * inside[..., None]
+    return linear(torch.einsum("bijc,bjh->bich", onehot, h).reshape(b, n, g * g * hid))
+
+
 @contextlib.contextmanager
 def reference_implementations() -> Iterator[None]:
     """Swap the fast paths for their plain forms (module docstring); models must be built inside."""
-    saved = (context_module._affine_grid, attention_module.kernel_attention, features_module.DENSE_CONV_MAX)
+    saved = (
+        context_module._affine_grid,
+        attention_module.kernel_attention,
+        features_module.DENSE_CONV_MAX,
+        slstm_module.embed_grid_pool,
+    )
     context_module._affine_grid = lambda theta, p: F.affine_grid(theta, [theta.shape[0], 1, p, p], align_corners=False)
     attention_module.kernel_attention = _autograd_kernel_attention
     features_module.DENSE_CONV_MAX = 0  # no Context CNN layer runs as a dense matrix
+    slstm_module.embed_grid_pool = _dense_embed_grid_pool
     try:
         yield
     finally:
-        context_module._affine_grid, attention_module.kernel_attention, features_module.DENSE_CONV_MAX = saved
+        (
+            context_module._affine_grid,
+            attention_module.kernel_attention,
+            features_module.DENSE_CONV_MAX,
+            slstm_module.embed_grid_pool,
+        ) = saved
 
 
 def measure(config_path: Path, data, steps: int, val_batches: int, lean: bool = True) -> dict[str, float]:  # type: ignore[no-untyped-def]

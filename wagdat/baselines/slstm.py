@@ -5,10 +5,17 @@ At every encoder and decoder step, each agent i pools the hidden states of the o
 
     H_i[m, n, :] = sum_j 1[m, n](R_i^T (p_j - p_i)) h_j,
 
-computed with a one-hot cell assignment [B, N, N, G*G] and one ``einsum`` (no loops over agents); H_i is
-flattened, embedded (linear + ReLU) and concatenated to the LSTM input. Deviation from the paper, for the
-common interface: the output is not a bivariate Gaussian but displacements with a noise input, trained with
-the variety loss (see ``wagdat.baselines.seq2seq``).
+H_i is flattened, embedded (linear + ReLU) and concatenated to the LSTM input.
+
+The embedding is computed without building H: with the linear layer's weight split per cell,
+W vec(H_i) = sum over the pairs (i, j) inside i's grid of W_cell(i,j) h_j, so the pairs are gathered once
+(``grid_pairs``), projected cell by cell (a loop over the G*G cells, never over agents) and summed into their rows
+with one ``index_add``. A vehicle has a few neighbours in its grid, so this costs a few small products per agent
+where the dense grid costs a [G*G*H -> E] product per agent and step (RESULTS.md, "S-LSTM's pooling").
+``grid_pool`` builds the dense grid: the definition the tests hold the fast form to.
+
+Deviation from the paper, for the common interface: the output is not a bivariate Gaussian but displacements
+with a noise input, trained with the variety loss (see ``wagdat.baselines.seq2seq``).
 """
 
 from __future__ import annotations
@@ -16,10 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
-import torch.nn.functional as F
 from torch import Tensor, nn
 
-from wagdat.baselines.common import rotation
 from wagdat.baselines.seq2seq import NoisySeq2Seq, Seq2SeqConfig
 from wagdat.registry import register_model
 
@@ -45,23 +50,57 @@ class SLSTMConfig(Seq2SeqConfig):
 def relative_positions(pos: Tensor, heading: Tensor) -> Tensor:
     """rel[b, i, j] = R(heading_i)^T (p_j - p_i): [B, N, N, 2] from pos [B, N, 2], heading [B, N]."""
     d = pos[:, None, :, :] - pos[:, :, None, :]  # [B, N(i), N(j), 2]
-    r = rotation(heading)[:, :, None]  # [B, N, 1, 2, 2]
-    return (d[..., None, :] @ r).squeeze(-2)
+    c, s = torch.cos(heading)[..., None], torch.sin(heading)[..., None]  # [B, N(i), 1]
+    dx, dy = d[..., 0], d[..., 1]
+    return torch.stack([c * dx + s * dy, c * dy - s * dx], -1)  # R(heading_i)^T d, written out
+
+
+def grid_pairs(
+    pos: Tensor, valid: Tensor, heading: Tensor, grid_size: int, cell_size: float
+) -> tuple[Tensor, Tensor, Tensor]:
+    """The pairs of real agents j != i with j inside i's grid, from pos [B, N, 2], valid [B, N], heading [B, N].
+
+    Returns three [P] long tensors: i's flat row ``b * N + i``, j's flat row ``b * N + j`` and j's cell in i's grid
+    (``m * G + n``).
+    """
+    b, n = valid.shape
+    g = grid_size
+    rel = relative_positions(pos.detach(), heading.detach())  # [B, N, N, 2]; cells carry no gradient
+    cell = torch.floor(rel / cell_size + g / 2).long()  # [B, N, N, 2]
+    inside = ((cell >= 0) & (cell < g)).all(-1)
+    not_self = ~torch.eye(n, dtype=torch.bool, device=pos.device)
+    inside &= valid[:, :, None] & valid[:, None, :] & not_self
+    bi, ii, jj = inside.nonzero(as_tuple=True)
+    ij_cell = cell[bi, ii, jj]  # [P, 2]
+    return bi * n + ii, bi * n + jj, ij_cell[:, 0] * g + ij_cell[:, 1]
 
 
 def grid_pool(h: Tensor, pos: Tensor, valid: Tensor, heading: Tensor, grid_size: int, cell_size: float) -> Tensor:
-    """Social pooling tensor [B, N, G*G*H] from h [B, N, H], pos [B, N, 2], valid [B, N], heading [B, N]."""
+    """The social pooling tensor itself, [B, N, G*G*H] from h [B, N, H], pos [B, N, 2], valid [B, N], heading [B, N]."""
     b, n, hid = h.shape
-    g = grid_size
-    rel = relative_positions(pos, heading)  # [B, N, N, 2]
-    cell = torch.floor(rel / cell_size + g / 2).long()  # [B, N, N, 2]
-    inside = ((cell >= 0) & (cell < g)).all(-1)
-    not_self = ~torch.eye(n, dtype=torch.bool, device=h.device)
-    inside &= valid[:, :, None] & valid[:, None, :] & not_self
-    idx = (cell[..., 0] * g + cell[..., 1]).clamp(0, g * g - 1)
-    onehot = F.one_hot(idx, g * g).to(h.dtype) * inside[..., None]  # [B, N, N, G*G]
-    pooled = torch.einsum("bijc,bjh->bich", onehot, h)  # [B, N, G*G, H]
-    return pooled.reshape(b, n, g * g * hid)
+    cells = grid_size * grid_size
+    rows, src, cell = grid_pairs(pos, valid, heading, grid_size, cell_size)
+    pooled = h.new_zeros(b * n * cells, hid).index_add(0, rows * cells + cell, h.reshape(b * n, hid)[src])
+    return pooled.view(b, n, cells * hid)
+
+
+def embed_grid_pool(
+    h: Tensor, pos: Tensor, valid: Tensor, heading: Tensor, grid_size: int, cell_size: float, linear: nn.Linear
+) -> Tensor:
+    """``linear(grid_pool(h, ...))`` [B, N, E] without building the grid (module docstring)."""
+    b, n, hid = h.shape
+    cells = grid_size * grid_size
+    rows, src, cell = grid_pairs(pos, valid, heading, grid_size, cell_size)
+    out = linear.bias.expand(b * n, linear.out_features)
+    if rows.numel():
+        weight = linear.weight.view(linear.out_features, cells, hid)  # [E, G*G, H]
+        order = torch.argsort(cell, stable=True)
+        counts = torch.bincount(cell, minlength=cells).tolist()
+        h_src = h.reshape(b * n, hid)[src[order]]  # [P, H], grouped by cell
+        # one product per occupied cell (a loop over the G*G cells)
+        parts = [part @ weight[:, c].T for c, part in enumerate(h_src.split(counts)) if counts[c]]
+        out = out.index_add(0, rows[order], torch.cat(parts))
+    return out.view(b, n, -1)
 
 
 @register_model("s-lstm")
@@ -78,7 +117,9 @@ class SLSTM(NoisySeq2Seq):
 
     def _pool(self, h: Tensor, pos: Tensor, valid: Tensor, heading: Tensor) -> Tensor:
         c = self.config
-        return self.pool_embed(grid_pool(h, pos, valid, heading, c.grid_size, c.cell_size))
+        linear = self.pool_embed[0]
+        assert isinstance(linear, nn.Linear)
+        return torch.relu(embed_grid_pool(h, pos, valid, heading, c.grid_size, c.cell_size, linear))
 
     def encoder_social(self, h: Tensor, pos: Tensor, valid: Tensor, heading0: Tensor) -> Tensor:
         return self._pool(h, pos, valid, heading0)

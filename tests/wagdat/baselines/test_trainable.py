@@ -156,3 +156,44 @@ def test_mm_mlp_beats_cvm_on_its_training_data(extra: dict) -> None:
     cvm_pred = builtin_predictors(DT, T_H, T_F, "vehicle")["cvm"].predict(batch, 1)
     cvm = min_ade_fde(cvm_pred, batch.future, batch.future_mask).result("min_ade").mean()
     assert mlp < 0.2 * cvm
+
+
+def test_slstm_grid_pooling_matches_its_definition() -> None:
+    """The dense grid against a loop over pairs; the embedding computed pair by pair against linear(grid)."""
+    from wagdat.baselines.slstm import embed_grid_pool, grid_pool
+
+    torch.manual_seed(0)
+    b, n, hid, g, cell = 3, 6, 5, 4, 2.0
+    h = torch.randn(b, n, hid, requires_grad=True)
+    pos = torch.randn(b, n, 2) * 4.0
+    heading = torch.rand(b, n) * 6.0
+    valid = torch.rand(b, n) > 0.2
+    expected = torch.zeros(b, n, g, g, hid)
+    for s in range(b):
+        for i in range(n):
+            c, si = torch.cos(heading[s, i]), torch.sin(heading[s, i])
+            for j in range(n):
+                if i == j or not (valid[s, i] and valid[s, j]):
+                    continue
+                dx, dy = (pos[s, j] - pos[s, i]).tolist()
+                local = torch.stack([c * dx + si * dy, -si * dx + c * dy])
+                m, k = torch.floor(local / cell + g / 2).long().tolist()
+                if 0 <= m < g and 0 <= k < g:
+                    expected[s, i, m, k] += h[s, j].detach()
+    assert expected.abs().sum() > 0  # some pairs fall inside a grid
+    dense = grid_pool(h, pos, valid, heading, g, cell)
+    torch.testing.assert_close(dense, expected.view(b, n, -1))
+
+    linear = torch.nn.Linear(g * g * hid, 7)
+    fast = embed_grid_pool(h, pos, valid, heading, g, cell, linear)
+    slow = linear(dense)
+    torch.testing.assert_close(fast, slow)
+    grads_fast = torch.autograd.grad(fast.square().sum(), [h, linear.weight, linear.bias])
+    grads_slow = torch.autograd.grad(
+        linear(grid_pool(h, pos, valid, heading, g, cell)).square().sum(), [h, linear.weight, linear.bias]
+    )
+    for a, e in zip(grads_fast, grads_slow, strict=True):
+        torch.testing.assert_close(a, e)
+    # no neighbour anywhere: the bias alone
+    far = embed_grid_pool(h, pos * 100.0, valid, heading, g, cell, linear)
+    torch.testing.assert_close(far, linear.bias.expand(b, n, 7))
