@@ -11,7 +11,8 @@ The embedding is computed without building H: with the linear layer's weight spl
 W vec(H_i) = sum over the pairs (i, j) inside i's grid of W_cell(i,j) h_j, so the pairs are gathered once
 (``grid_pairs``), projected cell by cell (a loop over the G*G cells, never over agents) and summed into their rows
 with one ``index_add``. A vehicle has a few neighbours in its grid, so this costs a few small products per agent
-where the dense grid costs a [G*G*H -> E] product per agent and step (RESULTS.md, "S-LSTM's pooling").
+where the dense grid costs a [G*G*H -> E] product per agent and step: training 5.2x faster on the SUMO scenes
+(RESULTS.md, "The recurrent baselines on SUMO").
 ``grid_pool`` builds the dense grid: the definition the tests hold the fast form to.
 
 Deviation from the paper, for the common interface: the output is not a bivariate Gaussian but displacements
@@ -117,9 +118,10 @@ class SLSTM(NoisySeq2Seq):
 
     def _pool(self, h: Tensor, pos: Tensor, valid: Tensor, heading: Tensor) -> Tensor:
         c = self.config
-        linear = self.pool_embed[0]
+        # pool_embed stays Sequential(Linear, ReLU), the checkpoints' keys; its Linear runs through embed_grid_pool
+        linear, act = self.pool_embed
         assert isinstance(linear, nn.Linear)
-        return torch.relu(embed_grid_pool(h, pos, valid, heading, c.grid_size, c.cell_size, linear))
+        return act(embed_grid_pool(h, pos, valid, heading, c.grid_size, c.cell_size, linear))
 
     def encoder_social(self, h: Tensor, pos: Tensor, valid: Tensor, heading0: Tensor) -> Tensor:
         return self._pool(h, pos, valid, heading0)
