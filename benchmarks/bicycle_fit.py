@@ -164,7 +164,9 @@ def main() -> None:
         agent = batch.agent_mask.bool()
         full = batch.future_mask[agent].all(-1)
         inputs = model._history_inputs(batch)
-        speed0, delta0, (l_f, l_r) = model._agent_dynamics(batch, inputs, agent)
+        with torch.no_grad():  # the history encodings, which a refined initial steering reads
+            v_h = model._encode_history(inputs, model._context_valid(batch, inputs.patches), False)[0][agent]
+            speed0, delta0, (l_f, l_r) = model._agent_dynamics(batch, inputs, agent, v_h)
         band0 = delta0
         if args.yaw_rate != "last":
             delta0 = _alternative_steering(args.yaw_rate, inputs, agent, speed0, (l_f, l_r), dec.max_steer, model.dt)

@@ -297,6 +297,16 @@ class DecoderConfig:
             speed's steering bound (0: the estimate alone, the default, what checkpoints before it decode with).
             Measured on the roundabout (RESULTS.md, "Initial steering"): the best control sequence fitted to the
             truth's first second errs by 0.06 m from the estimate, 0.02 m with a free initial steering.
+        initial_steer_hidden: with a value > 0 the estimated steering angle at t0 is first refined by an MLP of
+            this many hidden units (three layers) reading the history encoding (detached) and the agent's own
+            heading differences, speeds and estimate, which may move it anywhere within the speed's steering bound
+            (``2 * bound * tanh(.)``, clipped; the last layer zero-initialised, so a warm start decodes as before;
+            ``initial_steer_offset_rad``'s offset still applies after it). Our addition: an MLP on the shipped
+            model's frozen history encoding predicts the steering angle the truth's first step implies to 0.011
+            rad on the roundabout, where the model's own initial steering errs by 0.061 rad (RESULTS.md, "The
+            initial steering is in the encoding"). Train it with ``loss.initial_steer_weight``. Trained into the
+            shipped weights (``vehicles_ft31_*.toml``): minADE_20 at 1 s -8 / -5 / -3 % on RA / UI / HR, at 5 s
+            worse after one and two epochs; not shipped.
         substeps: integration sub-steps of the bicycle cell per prediction step.
         default_rear_axle_m: half the wheelbase when the vehicle length is unknown, metres.
         axle_length_fraction: half the wheelbase as a fraction of the vehicle length (wheelbase = 2x).
@@ -338,6 +348,7 @@ class DecoderConfig:
     max_lateral_accel_mps2: float = 4.0
     max_yaw_rate_rps: float = 0.0
     initial_steer_offset_rad: float = 0.0
+    initial_steer_hidden: int = 0
     substeps: int = 2
     default_rear_axle_m: float = 1.35
     axle_length_fraction: float = 0.3
@@ -352,6 +363,10 @@ class DecoderConfig:
             raise ValueError(f"decoder.hidden must be a positive integer, got {self.hidden!r}")
         if not isinstance(self.substeps, int) or self.substeps < 1:
             raise ValueError(f"decoder.substeps must be a positive integer, got {self.substeps!r}")
+        if not isinstance(self.initial_steer_hidden, int) or self.initial_steer_hidden < 0:
+            raise ValueError(
+                f"decoder.initial_steer_hidden must be a non-negative integer, got {self.initial_steer_hidden!r}"
+            )
         for name in (
             "max_accel_mps2",
             "max_decel_mps2",
@@ -411,6 +426,12 @@ class LossConfig:
             mean_batch KL_d)`` over the latent's dimensions d, so a dimension whose posterior carries less than
             this many nats gets no pull towards the prior (0, the default: the plain KL). A single-Gaussian
             prior only (``latent.prior`` ``"standard"`` or ``"history"``).
+        initial_steer_weight: weight of the initial steering's term (0, the default: none): the mean squared
+            difference (rad^2) between the heading change over the first future step that the decoder's steering
+            angle at t0 implies when held (``v dt tan(delta) / wheelbase``, v the step's mean speed) and the
+            truth's, over the vehicles moving faster than 0.6 m/s with both at hand. It trains
+            ``decoder.initial_steer_hidden``'s MLP towards the physical steering, which the best-of-K term reaches
+            only through a decoder trained to correct a wrong one. The bicycle decoder only.
     """
 
     gamma: float = 1.0
@@ -426,6 +447,7 @@ class LossConfig:
     point_weight: float = 1.0
     variety_noise: VarietyNoise = "random"
     kl_free_bits: float = 0.0
+    initial_steer_weight: float = 0.0
 
     def __post_init__(self) -> None:
         _choice("loss.variety_distance", self.variety_distance, ("squared", "euclidean"))
@@ -441,6 +463,7 @@ class LossConfig:
             "mode_weight",
             "point_weight",
             "kl_free_bits",
+            "initial_steer_weight",
         )
         for name in names:
             _non_negative(f"loss.{name}", getattr(self, name))
@@ -485,6 +508,12 @@ class ModelConfig:
         if self.loss.variety_noise == "quantile" and self.latent.prior == "modes":
             raise ValueError(
                 "loss.variety_noise = 'quantile' needs a single-Gaussian prior (latent.prior 'standard' or 'history')"
+            )
+        steer = self.decoder.initial_steer_hidden > 0 or self.loss.initial_steer_weight > 0
+        if steer and self.decoder_kind != "bicycle":
+            raise ValueError(
+                "decoder.initial_steer_hidden and loss.initial_steer_weight steer the bicycle decoder: "
+                f"variant {self.variant!r} decodes displacements (use T+C+K)"
             )
 
     # Derived switches: the variant is the single source of truth.

@@ -58,7 +58,7 @@ from wagdat.layout import ACCEL, STEER_RATE
 
 # Below this speed the heading change over a step is not observable from the motion (a stationary vehicle's
 # heading jitters in the data), so the initial steering angle estimated from the history is set to zero.
-_SPEED_LIMIT = 0.6  # m/s
+STEER_MIN_SPEED = 0.6  # m/s
 
 
 @dataclass(frozen=True)
@@ -291,9 +291,9 @@ def initial_steering(
         valid: ``[...]`` bool, whether the yaw rate was observed; ``False`` gives 0.
 
     Returns:
-        ``[...]`` steering angle delta, radians (0 where invalid or slower than ``_SPEED_LIMIT``).
+        ``[...]`` steering angle delta, radians (0 where invalid or slower than ``STEER_MIN_SPEED``).
     """
-    moving = valid & (speed > _SPEED_LIMIT)
+    moving = valid & (speed > STEER_MIN_SPEED)
     safe_speed = torch.where(moving, speed, torch.ones_like(speed))
     wheelbase = l_f + l_r
     q = yaw_rate * wheelbase / safe_speed

@@ -32,7 +32,7 @@ from torch import Tensor, nn
 from wagdat import metrics
 from wagdat.config import SAMPLE_SELECTS, ModelConfig, SampleNoise, SampleOrder, SampleSelect
 from wagdat.data.batch import SceneBatch
-from wagdat.dynamics import BicycleState, initial_steering, wrap_angle
+from wagdat.dynamics import STEER_MIN_SPEED, BicycleState, initial_steering, steering_bound, wrap_angle
 from wagdat.layout import HEADING, POSE_DIM, SPEED, XY
 from wagdat.nn.cvae import GaussianHead, MixtureHead, kl_diag_gaussians, mmd, reparameterize
 from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
@@ -74,6 +74,20 @@ def _weighted_poses(poses: Tensor, weights: Tensor) -> Tensor:
 
 
 _KINEMATIC_FEATURES = 5  # per history step, decoder.kinematic_skip: x, y, heading, speed (t0 frame) and the mask
+# per history step, decoder.initial_steer_hidden: the heading difference to the step before (none at the first), the
+# speed and the mask; plus the estimated steering angle once
+_STEER_FEATURES_PER_STEP = 3
+
+
+class InitialState(NamedTuple):
+    """``SocialWaGDAT.initial_state``: where each real agent's decode starts, ``[M]`` each (agent_mask order)."""
+
+    v_h: Tensor  # [M, D]: the history encodings
+    speed: Tensor  # m/s
+    estimate: Tensor  # rad: the steering angle from the history (refined by decoder.initial_steer_hidden's MLP)
+    delta: Tensor  # rad: the steering angle the rollout starts from (the estimate plus the decoder's offset)
+    l_f: Tensor  # m
+    l_r: Tensor  # m
 
 
 class _HistoryInputs(NamedTuple):
@@ -217,6 +231,16 @@ class SocialWaGDAT(nn.Module):
         self.point_decoder: nn.Module | None = copy.deepcopy(self.decoder) if lat.point_decoder else None
         # latent.point_encoder: the single sample's own copy of the history encoder's graph attention.
         self.point_encoder: GDATEncoder | None = copy.deepcopy(self.history_encoder) if lat.point_encoder else None
+        # decoder.initial_steer_hidden: an MLP refining the estimated steering at t0 (zero at first). Built last,
+        # so the other parts draw the same initial weights with or without it.
+        self.initial_steer_mlp: nn.Sequential | None = None
+        if dec.initial_steer_hidden > 0 and isinstance(self.decoder, BicycleDecoder):
+            in_dim = d_h + _STEER_FEATURES_PER_STEP * history_steps
+            self.initial_steer_mlp = mlp(in_dim, dec.initial_steer_hidden, 1, 3, slope)
+            head = self.initial_steer_mlp[-1]
+            assert isinstance(head, nn.Linear)
+            nn.init.zeros_(head.weight)
+            nn.init.zeros_(head.bias)
 
     # ------------------------------------------------------------------ TrainableModel
     def warm_start_copies(self, loaded: set[str]) -> list[str]:
@@ -398,9 +422,11 @@ class SocialWaGDAT(nn.Module):
         return v_p if self.point_decoder is not None else self._decoder_input(v_p, inputs, agent)
 
     def _agent_dynamics(
-        self, batch: SceneBatch, inputs: _HistoryInputs, agent: Tensor
+        self, batch: SceneBatch, inputs: _HistoryInputs, agent: Tensor, v_h: Tensor
     ) -> tuple[Tensor, Tensor, tuple[Tensor, Tensor]]:
-        """``speed0, delta0, (l_f, l_r)`` of the M real agents ([M] each; see ``DecoderConfig.reference_point``)."""
+        """``speed0, delta0, (l_f, l_r)`` of the M agents selected by ``agent`` ([M] each; see
+        ``DecoderConfig.reference_point``); ``v_h`` [M, D]: their history encodings, which
+        ``decoder.initial_steer_hidden``'s MLP reads."""
         history, mask = inputs.history, inputs.mask
         dec = self.config.decoder
         speed0 = history[:, :, -1, SPEED][agent].clamp_min(0.0)
@@ -416,9 +442,47 @@ class SocialWaGDAT(nn.Module):
             yaw_rate = wrap_angle(history[:, :, -1, HEADING] - history[:, :, -2, HEADING])[agent] / self.dt
             valid = (mask[:, :, -1] & mask[:, :, -2])[agent]
             delta0 = initial_steering(yaw_rate, speed0, l_f, l_r, dec.max_steer_rad, valid)
+            if self.initial_steer_mlp is not None:
+                delta0 = self._refined_steering(inputs, agent, v_h, speed0, delta0, l_f + l_r)
         else:
             delta0 = torch.zeros_like(speed0)
         return speed0, delta0, (l_f, l_r)
+
+    def _refined_steering(
+        self, inputs: _HistoryInputs, agent: Tensor, v_h: Tensor, speed0: Tensor, delta0: Tensor, wheelbase: Tensor
+    ) -> Tensor:
+        """``decoder.initial_steer_hidden``: the estimate ``delta0`` [M] moved by the MLP by up to twice the speed's
+        steering bound, so it can reach any angle within the bound (unchanged below the estimate's speed limit)."""
+        assert self.initial_steer_mlp is not None
+        dec = self.config.decoder
+        hist, mask = inputs.history[agent], inputs.mask[agent]  # [M, T_h, 4], [M, T_h]
+        both = mask[:, 1:] & mask[:, :-1]
+        turn = wrap_angle(hist[:, 1:, HEADING] - hist[:, :-1, HEADING]) * both  # [M, T_h - 1]
+        maskf = mask.to(v_h.dtype)
+        speed = hist[..., SPEED] / 10.0 * maskf
+        feats = torch.cat([v_h.detach(), turn * 10.0, speed, maskf, delta0[:, None] * 10.0], dim=-1)
+        bound = steering_bound(
+            speed0, wheelbase, dec.max_steer_rad, dec.max_lateral_accel_mps2 or None, dec.max_yaw_rate_rps or None
+        )
+        moved = delta0 + 2.0 * bound * torch.tanh(self.initial_steer_mlp(feats)[:, 0])
+        # A decoder with decoder.initial_steer_offset_rad clips after its own offset, and a warm start must hand it
+        # the estimate unchanged; without one, the refined angle is clipped here.
+        assert isinstance(self.decoder, BicycleDecoder)
+        if self.decoder.initial_steer is None:
+            moved = torch.maximum(torch.minimum(moved, bound), -bound)
+        return torch.where(speed0 > STEER_MIN_SPEED, moved, delta0)
+
+    def initial_state(self, batch: SceneBatch) -> InitialState:
+        """The decoder's starting point for every real agent of ``batch`` (no gradients; for the benchmarks that
+        look at the first step). With the displacement decoder the steering angles are 0."""
+        with torch.inference_mode():
+            inputs, agent = self._history_inputs(batch), batch.agent_mask.bool()
+            v_h = self._encode_history(inputs, self._context_valid(batch, inputs.patches), False)[0][agent]
+            speed0, delta0, (l_f, l_r) = self._agent_dynamics(batch, inputs, agent, v_h)
+            delta = delta0
+            if isinstance(self.decoder, BicycleDecoder):
+                delta = self.decoder.initial_delta(self._decoder_input(v_h, inputs, agent), speed0, delta0, l_f, l_r)
+            return InitialState(v_h, speed0, delta0, delta, l_f, l_r)
 
     def _prior(self, v_h: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         """The prior's components: means and log-variances ``[M, C, Z]``, mode logits ``[M, C]`` (C = 1 but for
@@ -473,7 +537,7 @@ class SocialWaGDAT(nn.Module):
             v_h = v_h_all[agent]  # [M, D]
             means, logvars, logits = self._prior(v_h)
             m, c, zdim = means.shape
-            speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent)
+            speed0, delta0, axles = self._agent_dynamics(batch, inputs, agent, v_h)
             origin, yaw = inputs.origin[agent], inputs.yaw[agent]  # [M, 2], [M]
             if mode == "mean" and self.point_head is not None:
                 v_dec = self._decoder_input(v_h, inputs, agent)
@@ -595,7 +659,7 @@ class SocialWaGDAT(nn.Module):
         """Loss terms on a batch with ground truth.
 
         ``loss = gamma * l2 + alpha * kl + beta * mmd + variety_weight * variety + mode_weight * mode_ce
-        + point_weight * point`` where
+        + point_weight * point + initial_steer_weight * steer`` where
         ``l2`` is the mean squared position error (m^2) of the posterior sample over valid future steps, ``kl``
         the mean KL(q || p) per agent (nats; for the mixture prior its upper bound ``KL(q || p_c) - log pi_c``
         with c the mode nearest the posterior or the variety term's winner, ``loss.mode_assignment``; with
@@ -606,8 +670,8 @@ class SocialWaGDAT(nn.Module):
         ``mode_ce`` the cross-entropy of the mode weights against the winning sample's mode (mixture prior only,
         else 0), ``point`` the ADE (m) of ``latent.point_head``'s average of the variety samples (its gradient
         reaches the head alone) or of ``latent.point_latent``'s single sample (else 0; added with
-        ``loss.point_weight``). ``ade`` (metres, posterior sample) is
-        for logging.
+        ``loss.point_weight``), ``steer`` the initial steering's error (``loss.initial_steer_weight``, else 0).
+        ``ade`` (metres, posterior sample) is for logging.
 
         Raises:
             ValueError: the batch has no ground truth.
@@ -621,7 +685,7 @@ class SocialWaGDAT(nn.Module):
         has_future = fmask.any(-1)  # [B, N]
         zero = batch.history.new_zeros(())
         if not bool(has_future.any()):
-            keys = ("loss", "l2", "kl", "mmd", "variety", "mode_ce", "point", "ade")
+            keys = ("loss", "l2", "kl", "mmd", "variety", "mode_ce", "point", "steer", "ade")
             return dict.fromkeys(keys, zero)
         future = torch.where(fmask[..., None], batch.future, torch.zeros_like(batch.future))
         steps = future.shape[2]
@@ -679,7 +743,7 @@ class SocialWaGDAT(nn.Module):
             if self.point_decoder is None:
                 z = torch.cat([z, z_point], dim=1)
         ph = batch.history.new_zeros(())  # placeholder so every key exists
-        speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
+        speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel, v_h)
         v_dec = self._decoder_input(v_h, inputs, sel)
         local = self._decode(v_dec, z, speed0, delta0, axles, steps)  # [M, 1(+K)(+1), T_f, 3]
         if self.point_decoder is not None:  # its own decoder, fed its own history encoding: [M, 1, T_f, 3] appended
@@ -726,9 +790,12 @@ class SocialWaGDAT(nn.Module):
             point = (dist * m_f).sum() / valid_steps
         if self.point_latent is not None:
             point = (torch.sqrt(point_sq + 1e-12) * m_f).sum() / valid_steps
+        steer = ph
+        if cfg.loss.initial_steer_weight > 0 and isinstance(self.decoder, BicycleDecoder):
+            steer = self._initial_steer_error(batch, inputs, sel, v_dec, speed0, delta0, axles)
         w = cfg.loss
         loss = w.gamma * l2 + w.alpha * kl + w.beta * mmd_term + w.variety_weight * variety + w.mode_weight * mode_ce
-        loss = loss + w.point_weight * point
+        loss = loss + w.point_weight * point + w.initial_steer_weight * steer
         return {
             "loss": loss,
             "l2": l2,
@@ -737,8 +804,35 @@ class SocialWaGDAT(nn.Module):
             "variety": variety,
             "mode_ce": mode_ce,
             "point": point,
+            "steer": steer,
             "ade": ade.detach(),
         }
+
+    def _initial_steer_error(
+        self,
+        batch: SceneBatch,
+        inputs: _HistoryInputs,
+        sel: Tensor,
+        v_dec: Tensor,
+        speed0: Tensor,
+        delta0: Tensor,
+        axles: tuple[Tensor, Tensor],
+    ) -> Tensor:
+        """``loss.initial_steer_weight``'s term: the mean squared error (rad^2) of the heading change over the
+        first future step that the decoder's steering at t0 implies when held, over the selected agents moving
+        faster than ``STEER_MIN_SPEED`` with the last two history steps and the first future step (0 if none)."""
+        assert batch.future is not None and batch.future_mask is not None and isinstance(self.decoder, BicycleDecoder)
+        l_f, l_r = axles
+        delta = self.decoder.initial_delta(v_dec, speed0, delta0, l_f, l_r)  # [M]
+        future = batch.future[sel][:, 0]  # [M, 4]
+        hist, mask = inputs.history[sel], inputs.mask[sel]
+        ok = batch.future_mask[sel][:, 0].bool() & mask[:, -1] & mask[:, -2] & (speed0 > STEER_MIN_SPEED)
+        if not bool(ok.any()):
+            return speed0.new_zeros(())
+        v_mid = 0.5 * (speed0 + future[:, SPEED].clamp_min(0.0))
+        implied = v_mid * self.dt * torch.tan(delta) / (l_f + l_r)
+        truth = wrap_angle(future[:, HEADING] - hist[:, -1, HEADING])
+        return (implied - truth)[ok].square().mean()
 
     def point_loss(self, batch: SceneBatch) -> dict[str, Tensor]:
         """``training_loss``'s single-sample term alone (``latent.point_latent``): ``{"loss": point_weight * point,
@@ -771,7 +865,7 @@ class SocialWaGDAT(nn.Module):
         v_p = v_p_all[sel]  # [M, D]
         with torch.no_grad():
             means_p, _, logits_p = self._prior(v_h_all[sel])
-            speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel)
+            speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel, v_h_all[sel])
         z_point = self._point_latent_sample(v_p, means_p, logits_p)  # [M, 1, Z]
         v_in = self._point_decoder_input(v_p, inputs, sel)
         local = self._decode(v_in, z_point, speed0, delta0, axles, steps, self.point_decoder)[:, 0]  # [M, T_f, 3]

@@ -14,6 +14,7 @@ from wagdat.baselines.cvm import ConstantVelocity
 from wagdat.checkpoint import load_predictor, save_model
 from wagdat.config import ModelConfig
 from wagdat.data.batch import SceneBatch
+from wagdat.dynamics import STEER_MIN_SPEED, steering_bound
 from wagdat.errors import UserError
 from wagdat.layout import HEADING, SPEED, XY
 from wagdat.model import SocialWaGDAT
@@ -174,7 +175,7 @@ def test_training_loss_gradients_reach_every_parameter(variant: str) -> None:
     model = _model(variant).train()
     batch = replace(_batch(), context_valid=torch.tensor([True, False, True]))
     out = model.training_loss(batch)
-    assert set(out) == {"loss", "l2", "kl", "mmd", "variety", "mode_ce", "point", "ade"}
+    assert set(out) == {"loss", "l2", "kl", "mmd", "variety", "mode_ce", "point", "steer", "ade"}
     assert all(torch.isfinite(v) for v in out.values())
     out["loss"].backward()
     missing = [n for n, p in model.named_parameters() if p.grad is None or not bool(p.grad.abs().sum() > 0)]
@@ -1064,3 +1065,101 @@ def test_an_unreadable_checkpoint_is_named_with_one_line_of_reason(tmp_path, con
     message = str(info.value)
     assert message.startswith(f"{path}: not a readable checkpoint ({reason}")
     assert "\n" not in message and "weights_only` set to `False" not in message  # no advice to load it unsafely
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.3])
+def test_initial_steer_mlp_starts_as_the_estimate_and_stays_within_the_bound(offset: float) -> None:
+    decoder = {"initial_steer_offset_rad": offset}
+    plain, batch = _model(decoder=decoder), _batch()
+    refined = _model(decoder={**decoder, "initial_steer_hidden": 16})
+    missing = refined.load_state_dict(plain.state_dict(), strict=False).missing_keys
+    assert missing and all(k.startswith("initial_steer_mlp.") for k in missing)
+    for mode in ("sample", "mean"):  # zero-initialised: a warm start decodes as before
+        torch.testing.assert_close(_seeded(refined, batch, mode=mode), _seeded(plain, batch, mode=mode))
+    assert refined.initial_steer_mlp is not None
+    torch.nn.init.constant_(refined.initial_steer_mlp[-1].bias, 10.0)  # saturated: as far left as it goes
+    assert not torch.allclose(_seeded(refined, batch), _seeded(plain, batch), atol=1e-3)
+    inputs, agent = refined._history_inputs(batch), batch.agent_mask.bool()
+    with torch.no_grad():
+        v_h = refined._encode_history(inputs, refined._context_valid(batch, inputs.patches), False)[0][agent]
+        speed0, delta0, (l_f, l_r) = refined._agent_dynamics(batch, inputs, agent, v_h)
+        assert isinstance(refined.decoder, BicycleDecoder)
+        delta = refined.decoder.initial_delta(v_h, speed0, delta0, l_f, l_r)
+    dec = refined.config.decoder
+    bound = steering_bound(speed0, l_f + l_r, dec.max_steer_rad, dec.max_lateral_accel_mps2, None)
+    moving = speed0 > STEER_MIN_SPEED
+    assert bool(moving.any())
+    torch.testing.assert_close(delta[moving], bound[moving])
+
+
+def _circling_vehicle(speed: float, yaw_rate: float, future_heading_error: float) -> SceneBatch:
+    """One vehicle (4.5 m: wheelbase 2.7 m) on a circle at constant speed, as the rear-axle bicycle drives it, with
+    ``future_heading_error`` added to its first future heading."""
+    t = torch.arange(-3, 7, dtype=torch.float32) * 0.5  # 4 history steps, 6 future ones
+    psi = yaw_rate * t
+    radius = speed / yaw_rate
+    states = torch.stack([radius * torch.sin(psi), radius * (1 - torch.cos(psi)), psi, torch.full_like(t, speed)], -1)
+    future = states[4:].clone()
+    future[0, HEADING] += future_heading_error
+    return SceneBatch(
+        history=states[None, None, :4],
+        history_mask=torch.ones(1, 1, 4, dtype=torch.bool),
+        agent_mask=torch.ones(1, 1, dtype=torch.bool),
+        length=torch.full((1, 1), 4.5),
+        width=torch.full((1, 1), 1.8),
+        kind=torch.zeros(1, 1, dtype=torch.long),
+        future=future[None, None],
+        future_mask=torch.ones(1, 1, 6, dtype=torch.bool),
+    )
+
+
+def test_initial_steer_term_is_the_first_steps_heading_error_and_trains_the_mlp() -> None:
+    model = _model(decoder={"initial_steer_hidden": 16}, loss={"initial_steer_weight": 2.0}).train()
+    # Held, the steering the last heading difference implies turns the first step as the truth does.
+    exact = model.training_loss(_circling_vehicle(6.0, 0.2, 0.0))
+    assert float(exact["steer"].detach()) == pytest.approx(0.0, abs=1e-9)
+    wrong = _circling_vehicle(6.0, 0.2, 0.05)
+    terms = model.training_loss(wrong)
+    assert float(terms["steer"].detach()) == pytest.approx(0.05**2, rel=1e-3)
+    without = replace(model.config, loss=replace(model.config.loss, initial_steer_weight=0.0))
+    plain = SocialWaGDAT(without, **EXTRA)
+    plain.load_state_dict(model.state_dict())
+    torch.manual_seed(1)
+    base = plain.train().training_loss(wrong)
+    torch.manual_seed(1)
+    again = model.training_loss(wrong)
+    # the weight applies
+    assert float((again["loss"] - base["loss"]).detach()) == pytest.approx(2.0 * 0.05**2, rel=1e-3)
+    assert model.initial_steer_mlp is not None
+    opt = torch.optim.Adam(model.initial_steer_mlp.parameters(), lr=1e-2)
+    for _ in range(30):
+        opt.zero_grad()
+        model.training_loss(wrong)["steer"].backward()
+        opt.step()
+    assert float(model.training_loss(wrong)["steer"].detach()) < 0.1 * 0.05**2
+
+
+def test_initial_steer_options_need_the_bicycle_decoder() -> None:
+    for section in ({"decoder": {"initial_steer_hidden": 8}}, {"loss": {"initial_steer_weight": 1.0}}):
+        with pytest.raises(UserError, match="bicycle decoder"):
+            ModelConfig.from_dict({"variant": "T+C", **section})
+    with pytest.raises(UserError, match="initial_steer_hidden"):
+        ModelConfig.from_dict({"decoder": {"initial_steer_hidden": -1}})
+
+
+def test_initial_state_gives_the_steering_the_rollout_starts_from() -> None:
+    model = _model(decoder={"initial_steer_offset_rad": 0.3})
+    batch = _circling_vehicle(6.0, 0.2, 0.0)
+    start = model.initial_state(batch)
+    assert start.v_h.shape == (1, model.history_encoder.out_dim) and start.speed.shape == (1,)
+    wheelbase = start.l_f + start.l_r
+    # the estimate inverts the rear-axle bicycle's yaw rate exactly on a circle
+    torch.testing.assert_close(6.0 * torch.tan(start.estimate) / wheelbase, torch.tensor([0.2]))
+    torch.testing.assert_close(start.delta, start.estimate)  # the offset head starts at zero
+    assert isinstance(model.decoder, BicycleDecoder) and model.decoder.initial_steer is not None
+    torch.nn.init.constant_(model.decoder.initial_steer.bias, 0.5)
+    moved = model.initial_state(batch).delta
+    dec = model.config.decoder
+    bound = steering_bound(start.speed, wheelbase, dec.max_steer_rad, dec.max_lateral_accel_mps2, None)
+    expected = start.estimate + math.tanh(0.5) * bound * 0.3 / dec.max_steer_rad
+    torch.testing.assert_close(moved, torch.minimum(expected, bound))

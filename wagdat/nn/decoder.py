@@ -190,17 +190,24 @@ class BicycleDecoder(nn.Module):
         nn.init.zeros_(self.core.head.weight)
         nn.init.zeros_(self.core.head.bias)
 
+    def initial_delta(self, x: Tensor, v: Tensor, delta: Tensor, l_f: Tensor, l_r: Tensor) -> Tensor:
+        """The steering angle the rollout starts from ``[M]``: ``delta`` plus the learned offset (when there is
+        one) from the first ``steer_input_dim`` features of ``x`` ``[M, >= steer_input_dim]``, clipped."""
+        if self.initial_steer is None:
+            return delta
+        bound = steering_bound(v, l_f + l_r, self.max_steer, self.max_lat_accel, self.max_yaw_rate)
+        # A share of the steering range the speed allows, as the lateral-jerk steering rate: an offset in
+        # radians would reach the whole bound at highway speed (0.017 rad at 25 m/s) with a tiny output.
+        share = torch.tanh(self.initial_steer(x[:, : self.steer_input_dim])[:, 0])
+        offset = share * bound * (self.initial_steer_offset / self.max_steer)
+        return torch.maximum(torch.minimum(delta + offset, bound), -bound)
+
     def forward(
         self, x: Tensor, initial: BicycleState, l_f: Tensor, l_r: Tensor, steps: int, dt: float
     ) -> tuple[Tensor, Tensor, Tensor]:
         raw = self.core(x, steps)  # [M, T, 2]
         if self.initial_steer is not None:
-            bound = steering_bound(initial.v, l_f + l_r, self.max_steer, self.max_lat_accel, self.max_yaw_rate)
-            # A share of the steering range the speed allows, as the lateral-jerk steering rate: an offset in
-            # radians would reach the whole bound at highway speed (0.017 rad at 25 m/s) with a tiny output.
-            share = torch.tanh(self.initial_steer(x[:, : self.steer_input_dim])[:, 0])
-            offset = share * bound * (self.initial_steer_offset / self.max_steer)
-            delta = torch.maximum(torch.minimum(initial.delta + offset, bound), -bound)
+            delta = self.initial_delta(x, initial.v, initial.delta, l_f, l_r)
             initial = BicycleState(x=initial.x, y=initial.y, psi=initial.psi, v=initial.v, delta=delta)
         # A first step's scaled rate bound keeps the slope at 0, so a model trained without it keeps its small
         # corrections (a faster first correction of the estimated steering, DecoderConfig).
