@@ -302,11 +302,11 @@ class DecoderConfig:
             heading differences, speeds and estimate, which may move it anywhere within the speed's steering bound
             (``2 * bound * tanh(.)``, clipped; the last layer zero-initialised, so a warm start decodes as before;
             ``initial_steer_offset_rad``'s offset still applies after it). Our addition: an MLP on the shipped
-            model's frozen history encoding predicts the steering angle the truth's first step implies to 0.011
-            rad on the roundabout, where the model's own initial steering errs by 0.061 rad (RESULTS.md, "The
-            initial steering is in the encoding"). Train it with ``loss.initial_steer_weight``. Trained into the
-            shipped weights (``vehicles_ft31_*.toml``): minADE_20 at 1 s -8 / -5 / -3 % on RA / UI / HR, at 5 s
-            worse after one and two epochs; not shipped.
+            model's frozen history encoding predicts the heading change of the truth's first step to 0.011 rad
+            on the roundabout, where the one the model's initial steering implies errs by 0.078 rad
+            (``benchmarks/initial_steering.py``; RESULTS.md, "The initial steering is in the encoding"). Train it
+            with ``loss.initial_steer_weight``. Trained into the shipped weights (``vehicles_ft31_*.toml``):
+            minADE_20 at 1 s -8 / -5 / -3 % on RA / UI / HR, at 5 s worse after one and two epochs; not shipped.
         substeps: integration sub-steps of the bicycle cell per prediction step.
         default_rear_axle_m: half the wheelbase when the vehicle length is unknown, metres.
         axle_length_fraction: half the wheelbase as a fraction of the vehicle length (wheelbase = 2x).
@@ -429,7 +429,8 @@ class LossConfig:
         initial_steer_weight: weight of the initial steering's term (0, the default: none): the mean squared
             difference (rad^2) between the heading change over the first future step that the decoder's steering
             angle at t0 implies when held (``v dt tan(delta) / wheelbase``, v the step's mean speed) and the
-            truth's, over the vehicles moving faster than 0.6 m/s with both at hand. It trains
+            truth's, over the agents faster than 0.6 m/s whose last two history steps and first future step are
+            observed. It trains
             ``decoder.initial_steer_hidden``'s MLP towards the physical steering, which the best-of-K term reaches
             only through a decoder trained to correct a wrong one. The bicycle decoder only.
     """

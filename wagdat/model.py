@@ -826,6 +826,8 @@ class SocialWaGDAT(nn.Module):
         delta = self.decoder.initial_delta(v_dec, speed0, delta0, l_f, l_r)  # [M]
         future = batch.future[sel][:, 0]  # [M, 4]
         hist, mask = inputs.history[sel], inputs.mask[sel]
+        if hist.shape[1] < 2:  # no heading difference to start from, so no estimate to refine
+            return speed0.new_zeros(())
         ok = batch.future_mask[sel][:, 0].bool() & mask[:, -1] & mask[:, -2] & (speed0 > STEER_MIN_SPEED)
         if not bool(ok.any()):
             return speed0.new_zeros(())

@@ -1163,3 +1163,13 @@ def test_initial_state_gives_the_steering_the_rollout_starts_from() -> None:
     bound = steering_bound(start.speed, wheelbase, dec.max_steer_rad, dec.max_lateral_accel_mps2, None)
     expected = start.estimate + math.tanh(0.5) * bound * 0.3 / dec.max_steer_rad
     torch.testing.assert_close(moved, torch.minimum(expected, bound))
+
+
+def test_initial_steer_options_with_a_single_history_step() -> None:
+    # No heading difference: no estimate to refine, and the steering term is 0 rather than an index error.
+    torch.manual_seed(0)
+    config = {"decoder": {"initial_steer_hidden": 8}, "loss": {"initial_steer_weight": 1.0}}
+    model = SocialWaGDAT.from_config(config, {**EXTRA, "history_steps": 1}).train()
+    batch = synthetic_batch(2, 4, 1, 6, generator=torch.Generator().manual_seed(0), spread_m=25.0)
+    terms = model.training_loss(batch)
+    assert float(terms["steer"].detach()) == 0.0 and bool(torch.isfinite(terms["loss"]))
