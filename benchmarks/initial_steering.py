@@ -4,9 +4,9 @@ The unit throughout is the heading change over the first future step (0.5 s), ra
 network the script prints, over the vehicles faster than ``--min-speed`` of ``--test-scenes`` test scenes:
 
 - ``floor``: the RMSE left by the turns sharper than the decoder's steering bound lets it follow from t0
-  (each one's excess over ``v dt tan(bound) / wheelbase``), which no initial steering removes;
-- ``model``: the RMSE of the heading change that the decoder's initial steering angle implies when held (``v dt
-  tan(delta) / wheelbase``, v the step's mean speed: what ``loss.initial_steer_weight`` measures), and the RMSE of
+  (each one's excess over the bicycle's yaw rate at the bound times dt), which no initial steering removes;
+- ``model``: the RMSE of the heading change that the decoder's initial steering angle implies when held (its
+  yaw rate at the step's mean speed times dt: what ``loss.initial_steer_weight`` measures), and the RMSE of
   the samples' mean heading change at 1 s against the truth's;
 - ``probe``: the RMSE of a regression fitted to the truth's first-step heading change on ``--train-scenes``
   training scenes of the same network, from the model's frozen history encoding (``v_h``), from the vehicle's
@@ -27,7 +27,7 @@ import torch
 from torch import Tensor
 
 from wagdat.checkpoint import load_predictor
-from wagdat.dynamics import steering_bound, wrap_angle
+from wagdat.dynamics import steering_bound, wrap_angle, yaw_rate
 from wagdat.layout import HEADING, SPEED
 from wagdat.model import SocialWaGDAT
 from wagdat.train import DataSettings, make_collator, make_torch_dataset, open_dataset
@@ -56,12 +56,12 @@ def _rows(model: SocialWaGDAT, data, split_name: str, network: str, scenes: int,
             kin = torch.cat([turn * 10.0, hist[..., SPEED] / 10.0, delta0[:, None] * 10.0], dim=-1)
             truth = wrap_angle(fut[:, 0, HEADING] - hist[:, -1, HEADING])
             v_mid = 0.5 * (speed0 + fut[:, 0, SPEED])
-            implied = v_mid * model.dt * torch.tan(delta) / (l_f + l_r)
+            implied = yaw_rate(v_mid, delta, l_f, l_r) * model.dt
             dec = model.config.decoder
             bound = steering_bound(
                 speed0, l_f + l_r, dec.max_steer_rad, dec.max_lateral_accel_mps2 or None, dec.max_yaw_rate_rps or None
             )
-            beyond = (truth.abs() - v_mid * model.dt * torch.tan(bound) / (l_f + l_r)).clamp_min(0.0)
+            beyond = (truth.abs() - yaw_rate(v_mid, bound, l_f, l_r) * model.dt).clamp_min(0.0)
             pairs = (("v_h", v_h), ("kin", kin), ("truth", truth), ("implied", implied), ("beyond", beyond))
             for key, value in pairs:
                 out[key].append(value[ok])

@@ -4,7 +4,7 @@ Every vehicle of ``--scenes`` test scenes of one network that is faster than ``-
 whole history and future falls in one of three groups by the truth's heading change over the first step (0.5 s):
 *straight* (below ``--straight-rad``), *turning within reach* (a sharper turn the bicycle decoder can follow with
 its steering bound held from t0) and *beyond the bound* (sharper than the lateral-acceleration bound lets the
-bicycle turn: ``v dt tan(bound(v)) / wheelbase``, v the step's mean speed, the bound and wheelbase of the first
+bicycle turn: its yaw rate at the bound times dt, at the step's mean speed, with the bound and axles of the first
 checkpoint's decoder). For each checkpoint (any predictor) the script prints minADE_K at 1 s and 5 s per group
 and each group's share of the summed error.
 
@@ -19,7 +19,7 @@ import argparse
 import torch
 
 from wagdat.checkpoint import load_predictor
-from wagdat.dynamics import steering_bound, wrap_angle
+from wagdat.dynamics import steering_bound, wrap_angle, yaw_rate
 from wagdat.layout import HEADING, SPEED, XY
 from wagdat.model import SocialWaGDAT
 from wagdat.train import DataSettings, make_collator, make_torch_dataset, open_dataset
@@ -71,7 +71,7 @@ def main() -> None:
             bound = steering_bound(
                 speed0, l_f + l_r, dec.max_steer_rad, dec.max_lateral_accel_mps2 or None, dec.max_yaw_rate_rps or None
             )
-            reach = 0.5 * (speed0 + fut[:, 0, SPEED]) * ref.dt * torch.tan(bound) / (l_f + l_r)
+            reach = yaw_rate(0.5 * (speed0 + fut[:, 0, SPEED]), bound, l_f, l_r) * ref.dt
             group = torch.where(turn > reach, 2, torch.where(turn > args.straight_rad, 1, 0))
             groups.append(group[ok])
             for m, model in enumerate(models):

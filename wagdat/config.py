@@ -428,7 +428,7 @@ class LossConfig:
             prior only (``latent.prior`` ``"standard"`` or ``"history"``).
         initial_steer_weight: weight of the initial steering's term (0, the default: none): the mean squared
             difference (rad^2) between the heading change over the first future step that the decoder's steering
-            angle at t0 implies when held (``v dt tan(delta) / wheelbase``, v the step's mean speed) and the
+            angle at t0 implies when held (``dynamics.yaw_rate`` at the step's mean speed, times dt) and the
             truth's, over the agents faster than 0.6 m/s whose last two history steps and first future step are
             observed. It trains
             ``decoder.initial_steer_hidden``'s MLP towards the physical steering, which the best-of-K term reaches

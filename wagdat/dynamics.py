@@ -92,6 +92,12 @@ def slip_angle(delta: Tensor, l_f: Tensor, l_r: Tensor) -> Tensor:
     return torch.atan(l_r / (l_f + l_r) * torch.tan(delta))
 
 
+def yaw_rate(v: Tensor, delta: Tensor, l_f: Tensor, l_r: Tensor) -> Tensor:
+    """``psi' = v cos(beta) tan(delta) / (l_f + l_r)``: the yaw rate (rad/s) of speed ``v`` at steering ``delta``,
+    all ``[...]``; ``initial_steering`` inverts it."""
+    return v * torch.cos(slip_angle(delta, l_f, l_r)) * torch.tan(delta) / (l_f + l_r)
+
+
 class _Axles:
     """Per-vehicle constants of the bicycle equations, computed once per rollout instead of once per sub-step.
 

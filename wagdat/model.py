@@ -32,7 +32,14 @@ from torch import Tensor, nn
 from wagdat import metrics
 from wagdat.config import SAMPLE_SELECTS, ModelConfig, SampleNoise, SampleOrder, SampleSelect
 from wagdat.data.batch import SceneBatch
-from wagdat.dynamics import STEER_MIN_SPEED, BicycleState, initial_steering, steering_bound, wrap_angle
+from wagdat.dynamics import (
+    STEER_MIN_SPEED,
+    BicycleState,
+    initial_steering,
+    steering_bound,
+    wrap_angle,
+    yaw_rate,
+)
 from wagdat.layout import HEADING, POSE_DIM, SPEED, XY
 from wagdat.nn.cvae import GaussianHead, MixtureHead, kl_diag_gaussians, mmd, reparameterize
 from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
@@ -832,7 +839,7 @@ class SocialWaGDAT(nn.Module):
         if not bool(ok.any()):
             return speed0.new_zeros(())
         v_mid = 0.5 * (speed0 + future[:, SPEED].clamp_min(0.0))
-        implied = v_mid * self.dt * torch.tan(delta) / (l_f + l_r)
+        implied = yaw_rate(v_mid, delta, l_f, l_r) * self.dt
         truth = wrap_angle(future[:, HEADING] - hist[:, -1, HEADING])
         return (implied - truth)[ok].square().mean()
 
