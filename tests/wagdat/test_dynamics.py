@@ -193,19 +193,7 @@ def test_initial_steering_inverts_yaw_rate_at_either_reference(l_r: float) -> No
     state = BicycleState(x=v * 0, y=v * 0, psi=v * 0, v=v, delta=delta)
     # One tiny step with zero controls: its heading change over h is the yaw rate of (v, delta).
     h = 1e-4
-    yaw_rate = bicycle_step(state, torch.zeros(4, 2, dtype=torch.float64), h, lf, lr, 0.6).psi / h
-    est = initial_steering(yaw_rate, v, lf, lr, 0.6, torch.ones(4, dtype=torch.bool))
-    torch.testing.assert_close(est, delta)
-
-
-@pytest.mark.parametrize("l_r", [0.0, 1.35])
-def test_yaw_rate_is_the_bicycles_and_initial_steering_inverts_it(l_r: float) -> None:
-    delta = torch.tensor([-0.3, 0.0, 0.1, 0.25], dtype=torch.float64)
-    lf = torch.full((4,), 2.7 - l_r, dtype=torch.float64)
-    lr = torch.full((4,), l_r, dtype=torch.float64)
-    v = torch.full((4,), 6.0, dtype=torch.float64)
-    state = BicycleState(x=v * 0, y=v * 0, psi=v * 0, v=v, delta=delta)
-    h = 1e-4  # one tiny step with zero controls turns by the yaw rate times h
     stepped = bicycle_step(state, torch.zeros(4, 2, dtype=torch.float64), h, lf, lr, 0.6).psi / h
-    torch.testing.assert_close(yaw_rate(v, delta, lf, lr), stepped)
-    torch.testing.assert_close(initial_steering(yaw_rate(v, delta, lf, lr), v, lf, lr, 0.6, v > 0), delta)
+    est = initial_steering(stepped, v, lf, lr, 0.6, torch.ones(4, dtype=torch.bool))
+    torch.testing.assert_close(est, delta)
+    torch.testing.assert_close(yaw_rate(v, delta, lf, lr), stepped)  # dynamics.yaw_rate is that yaw rate
