@@ -29,6 +29,7 @@ log = logging.getLogger(__name__)
 
 READY_TIMEOUT_S = 120.0  # loading and warming up a checkpoint on 2 busy cores
 STOP_TIMEOUT_S = 15.0  # graceful shutdown before SIGKILL
+GROUP_EXIT_TIMEOUT_S = 5.0  # how long stop() waits for the SIGKILLed group's processes to be gone (~1.3 s measured)
 # Used when none of the wanted models is served: the builtins every service holds.
 FALLBACK_MODELS = ("cvm", "lr")
 # Predictions once a simulated second (not every 0.5 s model step): consecutive predictions overlap 90 % of their
@@ -120,7 +121,9 @@ def stop(proc: subprocess.Popen) -> None:
     """SIGTERM ``proc`` (graceful shutdown), SIGKILL it if it outlives ``STOP_TIMEOUT_S``, then SIGKILL what is
     left of its process group (its own session, ``serve``): a worker that outlived the supervisor, or
     multiprocessing's resource tracker, which ignores SIGTERM and was seen still running for up to ~1 s after a
-    clean shutdown with two workers. A process that had already exited is left as it is."""
+    clean shutdown with two workers; it returns once the group is gone (at most ``GROUP_EXIT_TIMEOUT_S`` more: a
+    SIGKILLed process is still exiting for a moment after the signal is sent). A process that had already exited is
+    left as it is."""
     if proc.poll() is not None:
         return
     with contextlib.suppress(ProcessLookupError):
@@ -131,8 +134,17 @@ def stop(proc: subprocess.Popen) -> None:
         with contextlib.suppress(ProcessLookupError):
             proc.kill()
         proc.wait(5)
-    with contextlib.suppress(ProcessLookupError, PermissionError):
+    try:
         os.killpg(proc.pid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        return
+    deadline = time.monotonic() + GROUP_EXIT_TIMEOUT_S
+    while time.monotonic() < deadline:
+        try:
+            os.killpg(proc.pid, 0)  # succeeds while any process of the group remains
+        except (ProcessLookupError, PermissionError):
+            return
+        time.sleep(0.02)
 
 
 def choose_models(wanted: Sequence[str], served: Sequence[str]) -> tuple[str, ...]:
