@@ -262,6 +262,23 @@ def test_phase_10_configs_are_phase_9s_with_their_changes() -> None:
     assert hr.train.source_weights == {"highway_ramp": 2.0} and hr.model.options["loss"]["variety_weight"] == 2.0
 
 
+def test_session32_configs_train_what_their_headers_say() -> None:
+    from wagdat.checkpoint import _model_config
+
+    head = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft32_steer_only_head.toml")
+    loss = head.model.options["loss"]
+    assert head.train.train_only == ("initial_steer_mlp",) and loss["initial_steer_weight"] > 0
+    assert all(loss[k] == 0 for k in ("gamma", "alpha", "beta", "variety_weight", "mode_weight", "point_weight"))
+    adapt = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft32_decoder_adapt.toml")
+    assert adapt.train.train_only == ("decoder.core",) and adapt.model.options["decoder"]["first_step_steer_rate_scale"]
+    # The soup's ingredients may differ in their loss and training only (wagdat checkpoint average checks the rest).
+    whole = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft31_steer_first3.toml")
+    for name in ("hr", "sq", "ui", "hr_sq"):
+        ingredient = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft32_steer_first3_{name}.toml")
+        assert _model_config(ingredient.model.options) == _model_config(whole.model.options), name
+        assert ingredient.train.seed != whole.train.seed and ingredient.train.lr == whole.train.lr, name
+
+
 def test_shipped_configs_parse_and_name_registered_models() -> None:
     from wagdat.registry import registered_models
 
