@@ -36,8 +36,8 @@ SAMPLE_SELECTS: tuple[SampleSelect, ...] = ("iid", "kmeans", "kmedoids")
 SampleOrder = Literal["draw", "progress"]
 SAMPLE_ORDERS: tuple[SampleOrder, ...] = ("draw", "progress")
 # Where the prior draws' standard-normal noise comes from (LatentConfig.sample_noise).
-SampleNoise = Literal["random", "sobol", "quantile"]
-SAMPLE_NOISES: tuple[SampleNoise, ...] = ("random", "sobol", "quantile")
+SampleNoise = Literal["random", "sobol", "quantile", "lattice"]
+SAMPLE_NOISES: tuple[SampleNoise, ...] = ("random", "sobol", "quantile", "lattice")
 VarietyNoise = Literal["random", "sobol", "quantile"]  # training's variety samples (loss.variety_noise)
 VARIETY_NOISES: tuple[VarietyNoise, ...] = ("random", "sobol", "quantile")
 VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K", "T+C+K-noatt")
@@ -213,8 +213,11 @@ class LatentConfig:
             deviation make largest, is a fixed design between the midpoint quantiles and the K-median quantizer
             of N(0, 1), ``wagdat.qmc.quantile_points``: for the nearly one-dimensional trained latent that covers
             the decoded distribution the way selection from more candidates does, without decoding them; RESULTS.md
-            "Quantile noise"). The design's draws are no longer a random sample of the prior. Not with
-            ``prior = "modes"``, whose draws visit the modes in turn.
+            "Quantile noise"); or ``"lattice"`` (our addition: ``"quantile"`` with the second most sensitive axis
+            set to the same design, paired with the first by a rank-1 Fibonacci lattice, ``wagdat.qmc.
+            with_lattice_axes``; tried, not shipped: on validation 0.2-1.1 % lower minADE_20, on test within the
+            noise, RESULTS.md "Lattice noise"). The designs' draws are no longer a random sample of the prior.
+            Neither design with ``prior = "modes"``, whose draws visit the modes in turn.
     """
 
     latent_dim: int = 32
@@ -264,10 +267,14 @@ class LatentConfig:
             raise ValueError(f"latent.sample_candidates must be in [1, 4], got {self.sample_candidates!r}")
         _choice("latent.sample_order", self.sample_order, SAMPLE_ORDERS)
         _choice("latent.sample_noise", self.sample_noise, SAMPLE_NOISES)
-        if self.sample_noise == "quantile" and self.prior == "modes":
+        if self.sample_noise in ("quantile", "lattice") and self.prior == "modes":
             # The design spreads an agent's draws along one axis of one Gaussian; the mixture's draws visit its
             # modes in turn, so there is no such set of draws to spread.
-            raise ValueError("latent.sample_noise = 'quantile' needs a single-Gaussian prior ('standard' or 'history')")
+            raise ValueError(
+                f"latent.sample_noise = {self.sample_noise!r} needs a single-Gaussian prior ('standard' or 'history')"
+            )
+        if self.sample_noise == "lattice" and self.latent_dim < 2:
+            raise ValueError("latent.sample_noise = 'lattice' needs latent.latent_dim >= 2 (it designs two axes)")
 
 
 @dataclass(frozen=True)

@@ -46,7 +46,7 @@ from wagdat.nn.decoder import BicycleDecoder, DisplacementDecoder
 from wagdat.nn.features import FeatureExtractor, mlp, rotate
 from wagdat.nn.gdat import GDATEncoder
 from wagdat.predictor import PredictorInfo, Randomness, SampleMode, scene_generators, scene_normals, torch_normals
-from wagdat.qmc import sobol_normals, with_quantile_axis
+from wagdat.qmc import sobol_normals, with_lattice_axes, with_quantile_axis
 from wagdat.registry import register_model
 from wagdat.selection import candidate_count, order_by_progress, select_representatives
 
@@ -571,7 +571,7 @@ class SocialWaGDAT(nn.Module):
             index = comp[..., None].expand(m, draws, zdim)
             mean, logvar = means.gather(1, index), logvars.gather(1, index)  # [M, S, Z]
             per_scene = scene_generators(generator, b)
-            sobol = self.config.latent.sample_noise in ("sobol", "quantile")
+            sobol = self.config.latent.sample_noise in ("sobol", "quantile", "lattice")
             single = generator if isinstance(generator, torch.Generator) else None  # when per_scene is None
             if per_scene is None and not sobol:
                 noise = torch.randn(m, draws, zdim, generator=single, device=mean.device, dtype=mean.dtype)
@@ -583,6 +583,8 @@ class SocialWaGDAT(nn.Module):
                 noise = torch.cat(scene_draws).to(mean.device)
             if self.config.latent.sample_noise == "quantile":
                 noise = with_quantile_axis(noise, self._principal_latent_axis(logvar))
+            elif self.config.latent.sample_noise == "lattice":
+                noise = with_lattice_axes(noise, self._latent_axes(logvar, 2))
             z = reparameterize(mean, logvar, noise)
             v_dec = self._decoder_input(v_h, inputs, agent)
             local = self._decode(v_dec, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
@@ -599,10 +601,21 @@ class SocialWaGDAT(nn.Module):
         (one Gaussian's, the same for every draw: ``latent.sample_noise = "quantile"`` excludes the mixture prior):
         the largest of the decoder's input weights on that axis (the column norm) times the prior's standard
         deviation along it (the quantile noise puts its design there)."""
+        return self._latent_axes(logvar, 1)[:, 0]
+
+    def _latent_axes(self, logvar: Tensor, count: int) -> Tensor:
+        """Each agent's ``count`` latent axes that move its decoded samples most, most first, ``[M, count]``, by
+        ``_principal_latent_axis``'s measure (the decoder's input weight norm on the axis times the prior's
+        standard deviation along it)."""
         zdim = logvar.shape[-1]
         # [Z]: the GRU's input weights on z, which enters at its first step
         weights = self.decoder.core.gru.get_parameter("weight_ih_l0")[:, -zdim:].norm(dim=0)
-        return (weights * (0.5 * logvar[:, 0]).exp()).argmax(dim=-1)
+        score = weights * (0.5 * logvar[:, 0]).exp()  # [M, Z]
+        axes = []
+        for _ in range(count):  # argmax after argmax: the first is exactly _principal_latent_axis's
+            axes.append(score.argmax(dim=-1))
+            score = score.scatter(1, axes[-1][:, None], -math.inf)
+        return torch.stack(axes, dim=1)
 
     @property
     def sample_select(self) -> SampleSelect:
@@ -612,7 +625,8 @@ class SocialWaGDAT(nn.Module):
     @property
     def sample_noise(self) -> SampleNoise:
         """``latent.sample_noise``: independent ("random"), quasi-random ("sobol") or quasi-random with a fixed design
-        along each agent's principal latent axis ("quantile") prior noise."""
+        along each agent's principal latent axis ("quantile") or its two most sensitive ones ("lattice") prior
+        noise."""
         return self.config.latent.sample_noise
 
     @property

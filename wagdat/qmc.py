@@ -1,4 +1,5 @@
-"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"``, and ``"quantile"`` at the end).
+"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"``; ``"quantile"`` and ``"lattice"`` at
+the end).
 
 K independent standard-normal draws leave gaps and clumps: with 32 latent dimensions and a few dozen draws per
 agent, some regions of the prior get two draws and others none. A scrambled Sobol' point set spreads the same
@@ -22,6 +23,9 @@ evenly). Draws come from ``generator`` only, so a seeded request repeats.
 ``"quantile"`` keeps that noise but sets each agent's principal latent axis to a fixed one-dimensional design
 (``quantile_points``, ``with_quantile_axis``): the trained latent is nearly one-dimensional, and along one axis a
 best-of-K design is known (the K-median quantizer), where a Sobol' set is balanced only for 2^b draws.
+``"lattice"`` sets the second most sensitive axis too (``with_lattice_axes``): the same design on it, paired with the
+principal axis's design by a rank-1 (Fibonacci) lattice, so the K draws spread over the plane of the two axes
+instead of pairing the second axis's values at random.
 """
 
 from __future__ import annotations
@@ -129,3 +133,46 @@ def with_quantile_axis(noise: Tensor, axis: Tensor) -> Tensor:
     ranks = column.argsort(dim=1).argsort(dim=1)
     values = quantile_points(s).to(device=noise.device, dtype=noise.dtype)[ranks]  # [M, S]
     return noise.scatter(2, index, values[..., None])
+
+
+# latent.sample_noise = "lattice": the lattice's generator is the integer coprime with K nearest this share of K (the
+# golden ratio's 1 - 1/phi, a Fibonacci lattice's: neighbouring ranks of the principal axis land far apart on the
+# second).
+_LATTICE_SHARE = (3.0 - math.sqrt(5.0)) / 2.0
+
+
+def lattice_generator(draws: int) -> int:
+    """The rank-1 lattice's generator g for ``draws`` points: the draw of rank r along the principal axis gets the
+    design's point of rank ``(r * g) mod draws`` on the second axis. The integer coprime with ``draws`` nearest
+    ``0.382 * draws`` (the smaller of two as near), so every design point is used once on each axis; 1 for up to
+    two draws."""
+    if draws < 1:
+        raise ValueError(f"draws must be >= 1, got {draws}")
+    if draws <= 2:
+        return 1
+    target = _LATTICE_SHARE * draws
+    coprime = [g for g in range(1, draws) if math.gcd(g, draws) == 1]
+    return min(coprime, key=lambda g: (abs(g - target), g))
+
+
+def with_lattice_axes(noise: Tensor, axes: Tensor) -> Tensor:
+    """``noise [M, S, D]`` with each row's column ``axes[m, 0]`` set to the design (as ``with_quantile_axis``) and
+    column ``axes[m, 1]`` to the same S design points, the draw of rank r on the first getting the point of rank
+    ``(r * lattice_generator(S)) mod S``: a fixed two-dimensional point set whose every projection on either axis
+    is the design. The first axis keeps the rank order of the values it replaces (so the pairing with the other
+    columns stays the noise's own); the second's old values are dropped. No random bits are drawn.
+    """
+    m, s, d = noise.shape
+    if m == 0 or s == 0 or d == 0:
+        return noise
+    if axes.shape != (m, 2):
+        raise ValueError(f"axes must be [{m}, 2], got {tuple(axes.shape)}")
+    if bool((axes[:, 0] == axes[:, 1]).any()):
+        raise ValueError("the two axes of a row must differ")
+    axes = axes.to(device=noise.device, dtype=torch.long)
+    out = with_quantile_axis(noise, axes[:, 0])
+    first = axes[:, :1, None].expand(m, s, 1)
+    ranks = out.gather(2, first)[..., 0].argsort(dim=1).argsort(dim=1)  # [M, S]: the first axis's design ranks
+    design = quantile_points(s).to(device=noise.device, dtype=noise.dtype)
+    values = design[(ranks * lattice_generator(s)) % s]  # [M, S]
+    return out.scatter(2, axes[:, 1:, None].expand(m, s, 1), values[..., None])

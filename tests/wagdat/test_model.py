@@ -648,11 +648,19 @@ def _assert_design_on_axis(plain: torch.Tensor, designed: torch.Tensor, axis: in
         assert torch.equal(designed[m][:, others], plain[m][:, others])
 
 
+def _record_prior_noise(monkeypatch) -> list[torch.Tensor]:
+    """The list every later ``predict`` call appends its prior draws' noise ``[M, S, Z]`` to."""
+    from wagdat import model as model_module
+
+    drawn: list[torch.Tensor] = []
+    real = model_module.reparameterize
+    monkeypatch.setattr(model_module, "reparameterize", lambda m, lv, n: drawn.append(n) or real(m, lv, n))
+    return drawn
+
+
 def test_quantile_noise_puts_the_design_on_each_agents_principal_latent_axis(monkeypatch) -> None:
     """``latent.sample_noise = "quantile"``: the Sobol' draws, with each agent's most decoder-sensitive latent axis
     (input weight norm x prior standard deviation) set to the fixed design; the other axes as drawn."""
-    from wagdat import model as model_module
-
     sobol, quantile = _model(latent={"sample_noise": "sobol"}), _model(latent={"sample_noise": "quantile"})
     zdim = quantile.config.latent.latent_dim
     _drive_latent_axis(quantile, 5)
@@ -661,9 +669,7 @@ def test_quantile_noise_puts_the_design_on_each_agents_principal_latent_axis(mon
     assert quantile._principal_latent_axis(logvar).tolist() == [5, 5, 5]
     logvar[1, :, 9] = 12.0  # a prior 400x wider along axis 9 for the second agent
     assert quantile._principal_latent_axis(logvar).tolist() == [5, 9, 5]
-    drawn: list[torch.Tensor] = []
-    real = model_module.reparameterize
-    monkeypatch.setattr(model_module, "reparameterize", lambda m, lv, n: drawn.append(n) or real(m, lv, n))
+    drawn = _record_prior_noise(monkeypatch)
     batch = _batch()
     a, b = _seeded(sobol, batch, k=8), _seeded(quantile, batch, k=8)
     plain, designed = drawn
@@ -673,6 +679,38 @@ def test_quantile_noise_puts_the_design_on_each_agents_principal_latent_axis(mon
     torch.testing.assert_close(_seeded(quantile, batch, k=8), b, atol=0, rtol=0)  # reproducible with the seed
     with pytest.raises(UserError, match="single-Gaussian prior"):
         SocialWaGDAT.from_config({"latent": {"prior": "modes", "sample_noise": "quantile"}}, EXTRA)
+
+
+def test_lattice_noise_designs_each_agents_two_most_sensitive_latent_axes(monkeypatch) -> None:
+    """``latent.sample_noise = "lattice"``: the quantile noise's draws with the second most decoder-sensitive axis set
+    to the design as well, paired with the first by the lattice; every other axis as drawn."""
+    from wagdat.qmc import with_lattice_axes
+
+    quantile, lattice = _model(latent={"sample_noise": "quantile"}), _model(latent={"sample_noise": "lattice"})
+    zdim = lattice.config.latent.latent_dim
+    _drive_latent_axis(lattice, 5)
+    with torch.no_grad():
+        lattice.decoder.core.gru.weight_ih_l0[:, -zdim + 11].mul_(20.0)  # axis 11 the second most sensitive
+    quantile.load_state_dict(lattice.state_dict())
+    logvar = torch.zeros(3, 4, zdim)
+    logvar[1, :, 9] = 12.0  # the second agent's prior 400x wider along axis 9: its first axis
+    assert lattice._latent_axes(logvar, 2).tolist() == [[5, 11], [9, 5], [5, 11]]
+    assert lattice._latent_axes(logvar, 1)[:, 0].tolist() == lattice._principal_latent_axis(logvar).tolist()
+    drawn = _record_prior_noise(monkeypatch)
+    batch = _batch()
+    a, b = _seeded(quantile, batch, k=8), _seeded(lattice, batch, k=8)
+    by_quantile, by_lattice = drawn
+    assert not torch.equal(a, b)
+    axes = torch.tensor([[5, 11]]).expand(by_quantile.shape[0], 2)
+    # the same Sobol' draws and the same first axis: the lattice's noise is the quantile noise with axis 11 set
+    torch.testing.assert_close(by_lattice, with_lattice_axes(by_quantile, axes), atol=0, rtol=0)
+    torch.testing.assert_close(_seeded(lattice, batch, k=8), b, atol=0, rtol=0)  # reproducible with the seed
+    for bad, message in (
+        ({"prior": "modes", "sample_noise": "lattice"}, "single-Gaussian prior"),
+        ({"latent_dim": 1, "sample_noise": "lattice"}, "latent_dim >= 2"),
+    ):
+        with pytest.raises(UserError, match=message):
+            SocialWaGDAT.from_config({"latent": bad}, EXTRA)
 
 
 def _cli(*argv: str) -> int:
@@ -721,7 +759,7 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
         ((str(tmp_path / "iid.pt"), "--select", "nms"), "--select: must be one of iid, kmeans, kmedoids, got 'nms'"),
         ((str(tmp_path / "iid.pt"), "--candidates", "0.5"), "sample_candidates"),
         ((str(tmp_path / "iid.pt"), "--order", "speed"), "--order: must be one of draw, progress, got 'speed'"),
-        ((str(tmp_path / "iid.pt"), "--noise", "halton"), "--noise: must be one of random, sobol, quantile, got"),
+        ((str(tmp_path / "iid.pt"), "--noise", "halton"), "--noise: must be one of random, sobol, quantile, lattice"),
         ((str(tmp_path / "iid.pt"),), "nothing to set"),
         ((str(tmp_path / "other.pt"), "--select", "iid"), "'mm-mlp' checkpoint"),
         ((str(tmp_path / "modes.pt"), "--noise", "quantile"), "'quantile' needs a single-Gaussian prior"),
@@ -1012,16 +1050,12 @@ def test_variety_noise_sobol_draws_the_training_samples_as_inference_does() -> N
 def test_variety_noise_quantile_trains_on_the_design_inference_draws(monkeypatch) -> None:
     """``loss.variety_noise = "quantile"``: the variety samples' noise is the Sobol' set of ``"sobol"`` (the same
     seed) with each agent's principal latent axis set to the design, as ``latent.sample_noise = "quantile"`` draws."""
-    from wagdat import model as model_module
-
     k = 8
     sobol = _model(loss={"variety_samples": k, "variety_noise": "sobol"})
     quantile = _model(loss={"variety_samples": k, "variety_noise": "quantile"})
     _drive_latent_axis(quantile, 5)
     sobol.load_state_dict(quantile.state_dict())
-    drawn: list[torch.Tensor] = []
-    real = model_module.reparameterize
-    monkeypatch.setattr(model_module, "reparameterize", lambda m, lv, n: drawn.append(n) or real(m, lv, n))
+    drawn = _record_prior_noise(monkeypatch)
     batch = _batch()
     variety = {}
     for name, model in (("sobol", sobol), ("quantile", quantile)):

@@ -1,11 +1,18 @@
-"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"`` and ``"quantile"``)."""
+"""Randomised quasi-Monte Carlo prior noise (``latent.sample_noise = "sobol"``, ``"quantile"`` and ``"lattice"``)."""
 
 from __future__ import annotations
 
 import pytest
 import torch
 
-from wagdat.qmc import QUANTILE_SPREAD, quantile_points, sobol_normals, with_quantile_axis
+from wagdat.qmc import (
+    QUANTILE_SPREAD,
+    lattice_generator,
+    quantile_points,
+    sobol_normals,
+    with_lattice_axes,
+    with_quantile_axis,
+)
 
 
 def _strata(noise: torch.Tensor, bins: int) -> torch.Tensor:
@@ -109,3 +116,38 @@ def test_the_quantile_axis_takes_the_design_in_the_rank_order_of_the_values_it_r
         with_quantile_axis(noise, axis[:3])
     with pytest.raises(ValueError, match="draws must be >= 1"):
         quantile_points(0)
+
+
+@pytest.mark.parametrize(("draws", "generator"), [(1, 1), (2, 1), (3, 1), (20, 7), (32, 13), (25, 9)])
+def test_the_lattice_generator_is_the_coprime_nearest_the_golden_share(draws: int, generator: int) -> None:
+    import math
+
+    assert lattice_generator(draws) == generator and math.gcd(generator, draws) == 1
+    with pytest.raises(ValueError, match="draws must be >= 1"):
+        lattice_generator(0)
+
+
+def test_the_lattice_axes_take_the_design_on_both_axes_paired_by_the_lattice() -> None:
+    noise = sobol_normals((4, 20, 6), torch.Generator().manual_seed(3))
+    axes = torch.tensor([[0, 1], [5, 2], [2, 5], [3, 0]])
+    out = with_lattice_axes(noise, axes)
+    q = quantile_points(20).float()
+    for m, (a, b) in enumerate(axes.tolist()):
+        # the first axis exactly as with_quantile_axis sets it, the others (but the second) as drawn
+        torch.testing.assert_close(out[m, :, a], with_quantile_axis(noise, axes[:, 0])[m, :, a], atol=0, rtol=0)
+        torch.testing.assert_close(out[m, :, b].sort().values, q)  # every design point once on the second axis
+        rank = out[m, :, a].argsort().argsort()
+        torch.testing.assert_close(out[m, :, b], q[(rank * 7) % 20])  # rank r on the first: point 7r mod 20
+        others = [d for d in range(6) if d not in (a, b)]
+        assert torch.equal(out[m][:, others], noise[m][:, others])
+    # The 20 pairs spread over the plane: in units of the design's ranks no two lie closer than 3 (a diagonal
+    # pairing, rank r with rank r, would put neighbours 1.4 apart; the lattice's nearest pairs are (3, 1) apart).
+    ranks = torch.stack([out[0, :, 0].argsort().argsort(), out[0, :, 1].argsort().argsort()], dim=1).double()
+    gaps = torch.cdist(ranks, ranks) + torch.eye(20, dtype=torch.float64) * 100
+    assert float(gaps.min()) >= 3.0
+    assert torch.equal(with_lattice_axes(noise, axes), out)  # no random bits
+    assert with_lattice_axes(noise[:0], axes[:0]).shape == (0, 20, 6)
+    with pytest.raises(ValueError, match=r"axes must be \[4, 2\]"):
+        with_lattice_axes(noise, axes[:, :1])
+    with pytest.raises(ValueError, match="must differ"):
+        with_lattice_axes(noise, torch.tensor([[0, 0], [1, 2], [2, 3], [3, 4]]))
