@@ -333,6 +333,17 @@ class DecoderConfig:
             (``vehicles_ft28_first3.toml``): minADE_20 -3.5 % at 5 s on the roundabout; a soup of five such
             fine-tunes (``vehicles_ft29_*.toml``) -2.6 % there, -0.9 % on the intersection, +2.8 % on the highway
             (RESULTS.md, "A soup with the faster first step").
+        early_control_steps: with a value E > 0 a linear map of the decoder's input (the history encoding and the
+            sample's latent) is added to the GRU's raw controls (acceleration, steering rate) of the first E
+            prediction steps, before the saturation, so the bounds hold as before (zero-initialised: a warm start
+            decodes as before). Our addition, session 33: the samples of a turning vehicle share their sideways
+            error over the first second (they spread 0.22 m at 1 s on the roundabout, MM-MLP's 1.56 m), and the
+            GRU, fed the latent once before ten steps, varies its first controls little with it; this map lets the
+            latent set them directly. Trained alone on the variety term from the shipped weights
+            (``vehicles_ft33_early_control*.toml``; RESULTS.md, "Early controls from the latent"): over the whole
+            horizon it moved nothing on the roundabout and cost the highway 3.5 % at 5 s; over the first second
+            alone (``loss.variety_steps = 2``) it took 8-22 % off the 1-s error and doubled the 5-s one. Not
+            shipped.
         kinematic_skip: the main decoder also reads the agent's own history in its t0 frame (per observed step the
             position / 10 m, the heading relative to t0's, the speed / 10 m/s and the step's mask) through a
             linear layer added to the history encoding it decodes from (zero-initialised: a warm start decodes
@@ -361,6 +372,7 @@ class DecoderConfig:
     axle_length_fraction: float = 0.3
     reference_point: Literal["rear_axle", "centre"] = "rear_axle"
     first_step_steer_rate_scale: float = 1.0
+    early_control_steps: int = 0
     kinematic_skip: bool = False
     displacement_cv_residual: bool = True
     heading_min_step_m: float = 0.05
@@ -370,6 +382,11 @@ class DecoderConfig:
             raise ValueError(f"decoder.hidden must be a positive integer, got {self.hidden!r}")
         if not isinstance(self.substeps, int) or self.substeps < 1:
             raise ValueError(f"decoder.substeps must be a positive integer, got {self.substeps!r}")
+        steps = self.early_control_steps
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+            raise ValueError(
+                f"decoder.early_control_steps must be a non-negative integer, got {self.early_control_steps!r}"
+            )
         if not isinstance(self.initial_steer_hidden, int) or self.initial_steer_hidden < 0:
             raise ValueError(
                 f"decoder.initial_steer_hidden must be a non-negative integer, got {self.initial_steer_hidden!r}"
@@ -415,6 +432,9 @@ class LossConfig:
         variety_early_weight: weigh the earlier future steps more in each sample's variety error: the first
             step's weight is ``1 + variety_early_weight``, falling linearly to 1 at the last step (a weighted mean,
             so the scale stays metres or m^2); 0 (default): every step alike.
+        variety_steps: with a value N > 0 the variety term scores the first N future steps only (the best of K
+            over those steps); 0 (default): the whole horizon. Our addition, for session 33's probe of the first
+            second (``vehicles_ft33_early_control_first.toml``).
         variety_noise: the variety samples' prior noise, as ``latent.sample_noise`` for inference: ``"random"``
             (independent draws), ``"sobol"`` (a scrambled Sobol' set per agent, so training's best-of-K sees the
             stratified draws inference makes with ``latent.sample_noise = "sobol"``) or ``"quantile"`` (that set
@@ -450,6 +470,7 @@ class LossConfig:
     variety_distance: Literal["squared", "euclidean"] = "squared"
     variety_final_weight: float = 0.0
     variety_early_weight: float = 0.0
+    variety_steps: int = 0
     mode_weight: float = 0.1
     mode_assignment: Literal["posterior", "winner"] = "posterior"
     point_weight: float = 1.0
@@ -477,6 +498,9 @@ class LossConfig:
             _non_negative(f"loss.{name}", getattr(self, name))
         if not isinstance(self.variety_samples, int) or self.variety_samples < 1:
             raise ValueError(f"loss.variety_samples must be a positive integer, got {self.variety_samples!r}")
+        steps = self.variety_steps
+        if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+            raise ValueError(f"loss.variety_steps must be a non-negative integer, got {steps!r}")
 
 
 _SECTIONS: dict[str, type] = {

@@ -208,6 +208,7 @@ class SocialWaGDAT(nn.Module):
                 dec.initial_steer_offset_rad,
                 d_h,
                 first_step_steer_rate_scale=dec.first_step_steer_rate_scale,
+                early_control_steps=dec.early_control_steps,
             )
         else:
             self.decoder = DisplacementDecoder(
@@ -786,7 +787,11 @@ class SocialWaGDAT(nn.Module):
             if cfg.loss.variety_early_weight > 0:  # 1 + w at the first step, falling linearly to 1 at the last
                 ramp = torch.linspace(1.0, 0.0, m_f.shape[-1], dtype=m_f.dtype, device=m_f.device)
                 step_w = m_f * (1.0 + cfg.loss.variety_early_weight * ramp)
-            per_sample = (err * step_w[:, None]).sum(-1) / step_w.sum(-1, keepdim=True)  # [M, K]
+            if cfg.loss.variety_steps > 0:  # the first N steps only; an agent with none of them valid scores 0
+                first = torch.arange(m_f.shape[-1], device=m_f.device) < cfg.loss.variety_steps
+                step_w = step_w * first.to(step_w.dtype)
+            weight = step_w.sum(-1, keepdim=True).clamp_min(1e-12)
+            per_sample = (err * step_w[:, None]).sum(-1) / weight  # [M, K]
             if cfg.loss.variety_final_weight > 0:  # plus the error at each agent's last valid future step
                 last = metrics.last_valid_step(fmask[sel])  # [M]
                 final = err.gather(-1, last[:, None, None].expand(-1, err.shape[1], 1))[..., 0]  # [M, K]

@@ -336,6 +336,25 @@ def test_variety_early_weight_is_a_weighted_mean_over_the_steps() -> None:
         ModelConfig.from_dict({"loss": {"variety_early_weight": -1.0}})
 
 
+def test_variety_steps_scores_the_first_steps_alone() -> None:
+    # One sample, every future step observed: with N steps the term is the mean error over the first N, which the
+    # untrained model keeps below the whole horizon's (its errors grow with the horizon); N = 1 is the first step's.
+    batch = _batch(missing_prob=0.0)
+    terms = {}
+    for n in (0, 1, 2, 100):
+        model = _model("T", loss={"variety_samples": 1, "variety_distance": "euclidean", "variety_steps": n})
+        torch.manual_seed(5)
+        terms[n] = float(model.train().training_loss(batch)["variety"].detach())
+    assert 0 < terms[1] < terms[2] < terms[0] and terms[100] == pytest.approx(terms[0], rel=1e-6)
+    model = _model("T", loss={"variety_samples": 1, "variety_distance": "euclidean", "variety_steps": 1})
+    torch.manual_seed(5)
+    model.train().training_loss(batch)["loss"].backward()
+    assert all(p.grad is not None for p in model.decoder.parameters())
+    for bad in (-1, 1.5):
+        with pytest.raises(UserError, match="variety_steps"):
+            ModelConfig.from_dict({"loss": {"variety_steps": bad}})
+
+
 def test_kinematic_skip_starts_as_the_plain_decoder_and_keeps_the_invariances() -> None:
     plain, batch = _model(), _batch()
     skip = _model(decoder={"kinematic_skip": True})

@@ -279,6 +279,25 @@ def test_session32_configs_train_what_their_headers_say() -> None:
         assert ingredient.train.seed != whole.train.seed and ingredient.train.lr == whole.train.lr, name
 
 
+def test_session33_early_control_config_trains_the_map_alone_on_the_variety_term() -> None:
+    cfg = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft33_early_control.toml")
+    loss = cfg.model.options["loss"]
+    assert cfg.train.train_only == ("decoder.early_control",) and cfg.model.options["decoder"]["early_control_steps"]
+    assert loss["variety_weight"] > 0 and loss["variety_noise"] == "quantile"
+    assert all(loss[k] == 0 for k in ("gamma", "alpha", "beta", "mode_weight", "point_weight"))
+    # The probe: the shipped model's own config (its single sample's decoder kept), the first two steps scored.
+    first = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft33_early_control_first.toml")
+    loss = first.model.options["loss"]
+    assert first.train.train_only == ("decoder.early_control",) and first.train.select == "min_ade"
+    assert first.model.options["latent"]["point_decoder"] and loss["variety_steps"] == 2 and loss["variety_weight"]
+    assert all(loss[k] == 0 for k in ("gamma", "alpha", "beta", "mode_weight", "point_weight"))
+    from wagdat.config import DecoderConfig
+
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="early_control_steps must be a non-negative integer"):
+            DecoderConfig(early_control_steps=bad)  # type: ignore[arg-type]
+
+
 def test_shipped_configs_parse_and_name_registered_models() -> None:
     from wagdat.registry import registered_models
 

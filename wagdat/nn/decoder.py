@@ -159,9 +159,19 @@ class BicycleDecoder(nn.Module):
         initial_steer_offset: float = 0.0,
         steer_input_dim: int | None = None,
         first_step_steer_rate_scale: float = 1.0,
+        early_control_steps: int = 0,
     ) -> None:
         super().__init__()
         self.core = _GRUCore(in_dim, hidden, 2, input_every_step)
+        # With early_control_steps = E > 0: a linear map of the input (history encoding and latent) added to the
+        # GRU's raw outputs of the first E steps (DecoderConfig.early_control_steps). Zero-initialised: a warm start
+        # decodes as before.
+        self.early_control: nn.Linear | None = None
+        self.early_control_steps = early_control_steps
+        if early_control_steps > 0:
+            self.early_control = nn.Linear(in_dim, 2 * early_control_steps)
+            nn.init.zeros_(self.early_control.weight)
+            nn.init.zeros_(self.early_control.bias)
         # The steering angle at t0 is not observed: the model starts from the one the last heading difference
         # implies, plus, with initial_steer_offset > 0, a learned offset within +-initial_steer_offset (scaled
         # down with the speed's steering bound, see forward) from the first steer_input_dim features of the input
@@ -206,6 +216,10 @@ class BicycleDecoder(nn.Module):
         self, x: Tensor, initial: BicycleState, l_f: Tensor, l_r: Tensor, steps: int, dt: float
     ) -> tuple[Tensor, Tensor, Tensor]:
         raw = self.core(x, steps)  # [M, T, 2]
+        if self.early_control is not None:
+            e = min(self.early_control_steps, steps)
+            early = self.early_control(x).view(-1, self.early_control_steps, 2)[:, :e]  # [M, E, 2]
+            raw = torch.cat([raw[:, :e] + early, raw[:, e:]], dim=1)
         if self.initial_steer is not None:
             delta = self.initial_delta(x, initial.v, initial.delta, l_f, l_r)
             initial = BicycleState(x=initial.x, y=initial.y, psi=initial.psi, v=initial.v, delta=delta)

@@ -144,13 +144,17 @@ def test_learned_initial_steering_starts_as_the_estimate_and_stays_within_the_sp
     torch.testing.assert_close(poses, want, atol=1e-5, rtol=1e-5)
 
 
-def test_first_step_steering_rate_scale_widens_the_first_bound_alone_with_the_same_slope() -> None:
-    torch.manual_seed(5)
-    m = 16
+def _straight_at_8_mps(m: int, seed: int) -> tuple[BicycleState, torch.Tensor, torch.Tensor]:
+    """``m`` vehicles going straight at 8 m/s from the origin, axles of 1.4 m, and random decoder inputs [m, 6]."""
+    torch.manual_seed(seed)
     zeros = torch.zeros(m)
     init = BicycleState(x=zeros, y=zeros, psi=zeros, v=torch.full((m,), 8.0), delta=zeros)
-    axle = torch.full((m,), 1.4)
-    x = torch.randn(m, 6)
+    return init, torch.full((m,), 1.4), torch.randn(m, 6)
+
+
+def test_first_step_steering_rate_scale_widens_the_first_bound_alone_with_the_same_slope() -> None:
+    m = 16
+    init, axle, x = _straight_at_8_mps(m, seed=5)
     plain = BicycleDecoder(in_dim=6, hidden=16, max_steer_rate=0.4)
     fast = BicycleDecoder(in_dim=6, hidden=16, max_steer_rate=0.4, first_step_steer_rate_scale=3.0)
     fast.load_state_dict(plain.state_dict())
@@ -172,3 +176,36 @@ def test_first_step_steering_rate_scale_widens_the_first_bound_alone_with_the_sa
     assert bool((plain_c[..., 1].abs() <= 0.4 + 1e-6).all())
     torch.testing.assert_close(fast_c[:, 1:], plain_c[:, 1:])
     torch.testing.assert_close(fast_c[:, 0, 0], plain_c[:, 0, 0])  # the acceleration untouched
+
+
+def test_early_controls_start_at_zero_move_only_the_first_steps_and_keep_the_bounds() -> None:
+    m = 12
+    init, axle, x = _straight_at_8_mps(m, seed=7)
+    plain = BicycleDecoder(in_dim=6, hidden=16, max_steer_rate=0.4)
+    early = BicycleDecoder(in_dim=6, hidden=16, max_steer_rate=0.4, early_control_steps=2)
+    early.load_state_dict(plain.state_dict(), strict=False)  # the map is the only new part
+    assert early.early_control is not None and plain.early_control is None
+    with torch.no_grad():
+        for dec in (plain, early):
+            dec.core.head.weight.normal_(std=0.3)
+        early.core.head.weight.copy_(plain.core.head.weight)
+    # Zero-initialised: the same poses and controls as without it ...
+    poses, controls, _ = early(x, init, axle, axle, 6, 0.5)
+    want_poses, want_controls, _ = plain(x, init, axle, axle, 6, 0.5)
+    torch.testing.assert_close(poses, want_poses)
+    torch.testing.assert_close(controls, want_controls)
+    # ... and it learns from there: a loss on the poses reaches its weights.
+    poses[..., 1].sum().backward()
+    assert early.early_control.weight.grad is not None and float(early.early_control.weight.grad.abs().sum()) > 0
+    # Set: the first two steps' raw controls move by the map of x, the later ones do not; the bounds hold.
+    with torch.no_grad():
+        early.early_control.weight.normal_(std=100.0)
+        moved = early(x, init, axle, axle, 6, 0.5)[1]
+        raw = plain.core(x, 6)
+        raw[:, :2] += early.early_control(x).view(m, 2, 2)
+        torch.testing.assert_close(moved, saturate(raw, 4.0, 8.0, 0.4))
+    torch.testing.assert_close(moved[:, 2:], want_controls[:, 2:].detach())
+    assert not torch.allclose(moved[:, :2], want_controls[:, :2].detach())
+    assert bool((moved[..., 1].abs() <= 0.4 + 1e-6).all()) and float(moved[:, :2, 1].abs().max()) > 0.39
+    # A horizon shorter than the map's steps uses the first ones.
+    assert early(x, init, axle, axle, 1, 0.5)[1].shape == (m, 1, 2)
