@@ -74,8 +74,8 @@ class ServedModel:
 
     @property
     def sample_noise(self) -> SampleNoise | None:
-        """Where the predictor's prior noise comes from (``"random"``, ``"sobol"``, ``"quantile"``), ``None`` when it
-        does not say (the baselines)."""
+        """Where the predictor's prior noise comes from (``"random"``, ``"sobol"``, ``"quantile"``, ``"lattice"``),
+        ``None`` when it does not say (the baselines)."""
         value = getattr(self.predictor, "sample_noise", None)
         return cast("SampleNoise", value) if value in SAMPLE_NOISES else None
 

@@ -243,7 +243,8 @@ class ModelDescription(BaseModel):
             "'sobol': each agent's prior draws are a scrambled Sobol' point set (randomised quasi-Monte Carlo: "
             "they cover the distribution evenly); 'quantile': the same, with a fixed design along each agent's "
             "principal latent axis (the draws cover the decoded distribution the way selection from more "
-            "candidates does); 'random': independent draws; null: not a latent-sampling model (baselines)"
+            "candidates does); 'lattice': the quantile design on the two most sensitive axes, paired by a "
+            "Fibonacci lattice; 'random': independent draws; null: not a latent-sampling model (baselines)"
         ),
     )
     default: bool
