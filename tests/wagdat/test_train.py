@@ -291,6 +291,10 @@ def test_session33_early_control_config_trains_the_map_alone_on_the_variety_term
     assert first.train.train_only == ("decoder.early_control",) and first.train.select == "min_ade"
     assert first.model.options["latent"]["point_decoder"] and loss["variety_steps"] == 2 and loss["variety_weight"]
     assert all(loss[k] == 0 for k in ("gamma", "alpha", "beta", "mode_weight", "point_weight"))
+    weighted = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft33_early_control_weighted.toml")
+    loss = weighted.model.options["loss"]
+    assert weighted.train.train_only == ("decoder.early_control",) and weighted.train.seed != first.train.seed
+    assert loss["variety_steps"] == 0 and loss["variety_early_weight"] == 9.0
     from wagdat.config import DecoderConfig
 
     for bad in (-1, 1.5, True):
