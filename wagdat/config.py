@@ -340,10 +340,10 @@ class DecoderConfig:
             error over the first second (they spread 0.22 m at 1 s on the roundabout, MM-MLP's 1.56 m), and the
             GRU, fed the latent once before ten steps, varies its first controls little with it; this map lets the
             latent set them directly. Trained alone on the variety term from the shipped weights
-            (``vehicles_ft33_early_control*.toml``; RESULTS.md, "Early controls from the latent"): over the whole
-            horizon it moved nothing on the roundabout and cost the highway 3.5 % at 5 s; over the first second
-            alone (``loss.variety_steps = 2``) it took 8-22 % off the 1-s error and at least doubled the 5-s one;
-            with the early steps weighed 10x to 1x it lost 4-12 % at 5 s. Not shipped.
+            (``vehicles_ft33_early_control*.toml``; RESULTS.md, "Early controls from the latent"): over the first
+            second alone (``loss.variety_steps = 2``) it took 8-22 % off the 1-s error and at least doubled the 5-s
+            one; over the whole horizon at a rate of 1e-3 it jittered (worse), at 1e-4 it gained 0.4-2.5 % at 5 s
+            on every network after two epochs (300 test scenes each). Not shipped yet.
         kinematic_skip: the main decoder also reads the agent's own history in its t0 frame (per observed step the
             position / 10 m, the heading relative to t0's, the speed / 10 m/s and the step's mask) through a
             linear layer added to the history encoding it decodes from (zero-initialised: a warm start decodes

@@ -295,6 +295,13 @@ def test_session33_early_control_config_trains_the_map_alone_on_the_variety_term
     loss = weighted.model.options["loss"]
     assert weighted.train.train_only == ("decoder.early_control",) and weighted.train.seed != first.train.seed
     assert loss["variety_steps"] == 0 and loss["variety_early_weight"] == 9.0
+    whole = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft33_early_control_whole.toml")
+    slow = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft33_early_control_slow.toml")
+    for cfg in (whole, slow):  # the whole horizon, the early steps not weighed, the single sample's decoder kept
+        loss = cfg.model.options["loss"]
+        assert cfg.train.train_only == ("decoder.early_control",) and cfg.model.options["latent"]["point_decoder"]
+        assert loss["variety_steps"] == 0 and loss.get("variety_early_weight", 0.0) == 0.0
+    assert whole.train.seed == slow.train.seed and (whole.train.lr, slow.train.lr) == (1e-3, 1e-4)
     from wagdat.config import DecoderConfig
 
     for bad in (-1, 1.5, True):
