@@ -541,10 +541,15 @@ class ModelConfig:
             raise ValueError(
                 "loss.variety_noise = 'quantile' needs a single-Gaussian prior (latent.prior 'standard' or 'history')"
             )
-        steer = self.decoder.initial_steer_hidden > 0 or self.loss.initial_steer_weight > 0
-        if steer and self.decoder_kind != "bicycle":
+        bicycle_only = {
+            "decoder.initial_steer_hidden": self.decoder.initial_steer_hidden > 0,
+            "loss.initial_steer_weight": self.loss.initial_steer_weight > 0,
+            "decoder.early_control_steps": self.decoder.early_control_steps > 0,
+        }
+        used = [name for name, on in bicycle_only.items() if on]
+        if used and self.decoder_kind != "bicycle":
             raise ValueError(
-                "decoder.initial_steer_hidden and loss.initial_steer_weight steer the bicycle decoder: "
+                f"{' and '.join(used)} act on the bicycle decoder's controls: "
                 f"variant {self.variant!r} decodes displacements (use T+C+K)"
             )
 

@@ -129,10 +129,13 @@ def with_quantile_axis(noise: Tensor, axis: Tensor) -> Tensor:
     if axis.shape != (m,):
         raise ValueError(f"axis must be [{m}], got {tuple(axis.shape)}")
     index = axis.to(device=noise.device, dtype=torch.long)[:, None, None].expand(m, s, 1)
-    column = noise.gather(2, index)[..., 0]  # [M, S]
-    ranks = column.argsort(dim=1).argsort(dim=1)
-    values = quantile_points(s).to(device=noise.device, dtype=noise.dtype)[ranks]  # [M, S]
+    values = quantile_points(s).to(device=noise.device, dtype=noise.dtype)[_ranks(noise, index)]  # [M, S]
     return noise.scatter(2, index, values[..., None])
+
+
+def _ranks(noise: Tensor, index: Tensor) -> Tensor:
+    """Each row's ranks ``[M, S]`` (0 = smallest) of the column ``index [M, S, 1]`` picks out of ``noise``."""
+    return noise.gather(2, index)[..., 0].argsort(dim=1).argsort(dim=1)
 
 
 # latent.sample_noise = "lattice": the lattice's generator is the integer coprime with K nearest this share of K (the
@@ -170,9 +173,8 @@ def with_lattice_axes(noise: Tensor, axes: Tensor) -> Tensor:
     if bool((axes[:, 0] == axes[:, 1]).any()):
         raise ValueError("the two axes of a row must differ")
     axes = axes.to(device=noise.device, dtype=torch.long)
+    ranks = _ranks(noise, axes[:, :1, None].expand(m, s, 1))  # [M, S]: the first axis's ranks, kept by its design
     out = with_quantile_axis(noise, axes[:, 0])
-    first = axes[:, :1, None].expand(m, s, 1)
-    ranks = out.gather(2, first)[..., 0].argsort(dim=1).argsort(dim=1)  # [M, S]: the first axis's design ranks
     design = quantile_points(s).to(device=noise.device, dtype=noise.dtype)
     values = design[(ranks * lattice_generator(s)) % s]  # [M, S]
     return out.scatter(2, axes[:, 1:, None].expand(m, s, 1), values[..., None])

@@ -307,6 +307,11 @@ def test_session33_early_control_config_trains_the_map_alone_on_the_variety_term
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="early_control_steps must be a non-negative integer"):
             DecoderConfig(early_control_steps=bad)  # type: ignore[arg-type]
+    from wagdat.config import ModelConfig
+    from wagdat.errors import UserError
+
+    with pytest.raises(UserError, match="decoder.early_control_steps act on the bicycle decoder's controls"):
+        ModelConfig.from_dict({"variant": "T+C", "decoder": {"early_control_steps": 2}})
 
 
 def test_shipped_configs_parse_and_name_registered_models() -> None:
