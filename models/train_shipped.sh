@@ -56,10 +56,6 @@ once() {
   run "$@"
 }
 
-copy() {  # copy SRC DST through a temporary name, so an interrupted copy is never taken for a finished one
-  cp "$1" "$2.tmp" && mv "$2.tmp" "$2"
-}
-
 # Phases 1-3: one run, resumed with each config (the budget counts every phase: 30, 105, 150 minutes).
 for phase in vehicles.toml vehicles_finetune.toml vehicles_finetune2.toml; do
   train "$phase" "$RUNS/wagdat" -
@@ -112,7 +108,13 @@ train vehicles_point_decoder_ui.toml "$RUNS/wagdat_point_decoder_ui" "$RUNS/wagd
 train vehicles_point_cosine.toml "$RUNS/wagdat_point_cosine" "$RUNS/wagdat_point_decoder_ui/best.pt"
 train vehicles_point_cosine2.toml "$RUNS/wagdat_point_cosine2" "$RUNS/wagdat_point_cosine/best.pt"
 train vehicles_point_cosine3.toml "$RUNS/wagdat_point_cosine3" "$RUNS/wagdat_point_cosine2/best.pt"
-once "$RUNS/wagdat_shipped.pt" copy "$RUNS/wagdat_point_cosine3/best.pt" "$RUNS/wagdat_shipped.pt"
+
+# Early controls from the latent (session 33), trained on the whole horizon at a rate of 1e-4 for two epochs; the
+# sampling step only records the settings the run already has (iid draws of the quantile noise).
+train vehicles_ft33_early_control_slow.toml "$RUNS/wagdat_ft33_early_control_slow" \
+  "$RUNS/wagdat_point_cosine3/best.pt" --epochs 2
+once "$RUNS/wagdat_shipped.pt" wagdat checkpoint sampling "$RUNS/wagdat_ft33_early_control_slow/best.pt" \
+  --noise quantile --select iid --out "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
 

@@ -60,9 +60,8 @@ def test_every_step_reads_what_an_earlier_step_wrote(commands: list[list[str]]) 
             assert sources and all(s in written for s in sources), argv
             written.add(str(out))
         else:
-            assert argv[0] == "copy" and argv[1] in written, argv
-            written.add(argv[2])
-    assert trained == 27
+            raise AssertionError(f"a step the recipe does not know: {argv}")
+    assert trained == 28
     assert {"out/wagdat_shipped.pt", "out/mm_mlp/best.pt"} <= written
 
 

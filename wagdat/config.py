@@ -343,7 +343,7 @@ class DecoderConfig:
             (``vehicles_ft33_early_control*.toml``; RESULTS.md, "Early controls from the latent"): over the first
             second alone (``loss.variety_steps = 2``) it took 8-22 % off the 1-s error and at least doubled the 5-s
             one; over the whole horizon at a rate of 1e-3 it jittered (worse), at 1e-4 it gained 0.3 / 2.4 / 2.4 %
-            at 5 s on RA / UI / HR after two epochs (the whole test split). Not shipped yet.
+            at 5 s on RA / UI / HR after two epochs (the whole test split): shipped since session 34 (E = 2).
         kinematic_skip: the main decoder also reads the agent's own history in its t0 frame (per observed step the
             position / 10 m, the heading relative to t0's, the speed / 10 m/s and the step's mask) through a
             linear layer added to the history encoding it decodes from (zero-initialised: a warm start decodes
