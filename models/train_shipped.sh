@@ -113,8 +113,13 @@ train vehicles_point_cosine3.toml "$RUNS/wagdat_point_cosine3" "$RUNS/wagdat_poi
 # sampling step only records the settings the run already has (iid draws of the quantile noise).
 train vehicles_ft33_early_control_slow.toml "$RUNS/wagdat_ft33_early_control_slow" \
   "$RUNS/wagdat_point_cosine3/best.pt" --epochs 2
-once "$RUNS/wagdat_shipped.pt" wagdat checkpoint sampling "$RUNS/wagdat_ft33_early_control_slow/best.pt" \
-  --noise quantile --select iid --out "$RUNS/wagdat_shipped.pt"
+once "$RUNS/wagdat_early_control.pt" wagdat checkpoint sampling "$RUNS/wagdat_ft33_early_control_slow/best.pt" \
+  --noise quantile --select iid --out "$RUNS/wagdat_early_control.pt"
+# The whole samples' decoder at the same rate (session 34), three epochs; the shipped file is the mean of the second
+# and third epochs' weights (the config keeps every epoch's).
+train vehicles_ft34_decoder_slow.toml "$RUNS/wagdat_ft34_decoder_slow" "$RUNS/wagdat_early_control.pt" --epochs 3
+once "$RUNS/wagdat_shipped.pt" wagdat checkpoint average "$RUNS/wagdat_ft34_decoder_slow/epoch_002.pt" \
+  "$RUNS/wagdat_ft34_decoder_slow/epoch_003.pt" --out "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
 

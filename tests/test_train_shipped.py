@@ -46,13 +46,16 @@ def test_every_step_reads_what_an_earlier_step_wrote(commands: list[list[str]]) 
         if argv[:2] == ["wagdat", "train"]:
             config = _option(argv, "--config")
             assert config is not None and (ROOT / config).is_file(), argv
-            TrainConfig.from_toml(ROOT / config)  # loads and validates, extends included
+            settings = TrainConfig.from_toml(ROOT / config).train  # loads and validates, extends included
             assert _option(argv, "--dataset") == "data/sumo"
             init = _option(argv, "--init-from")
             assert init is None or init in written, f"{init} is read before any step writes it"
             out = _option(argv, "--out")
             assert out is not None and out.startswith("out/")
             written.add(f"{out}/best.pt")
+            if settings.keep_epochs:  # every epoch's weights as epoch_NNN.pt
+                epochs = int(_option(argv, "--epochs") or settings.epochs)
+                written.update(f"{out}/epoch_{n:03d}.pt" for n in range(1, epochs + 1))
             trained += 1
         elif argv[:2] == ["wagdat", "checkpoint"]:
             out = _option(argv, "--out")
@@ -61,7 +64,7 @@ def test_every_step_reads_what_an_earlier_step_wrote(commands: list[list[str]]) 
             written.add(str(out))
         else:
             raise AssertionError(f"a step the recipe does not know: {argv}")
-    assert trained == 28
+    assert trained == 29
     assert {"out/wagdat_shipped.pt", "out/mm_mlp/best.pt"} <= written
 
 

@@ -314,6 +314,25 @@ def test_session33_early_control_config_trains_the_map_alone_on_the_variety_term
         ModelConfig.from_dict({"variant": "T+C", "decoder": {"early_control_steps": 2}})
 
 
+def test_session34_decoder_config_trains_the_samples_decoder_and_keeps_the_single_samples() -> None:
+    from wagdat.train import _trainable_parameters
+
+    cfg = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft34_decoder_slow.toml")
+    slow = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft33_early_control_slow.toml")
+    # The shipped phase's config (its loss, rate and seed) with the whole decoder trained, every epoch kept for the
+    # recipe's mean of epochs 2 and 3.
+    assert cfg.model.options == slow.model.options
+    assert (cfg.train.lr, cfg.train.seed) == (slow.train.lr, slow.train.seed)
+    assert cfg.train.train_only == ("decoder",) and cfg.train.keep_epochs and not slow.train.keep_epochs
+    model = SocialWaGDAT.from_config(cfg.model.options, {"dt": 0.5, "history_steps": 4, "horizon_steps": 10})
+    trained = {id(p) for p in _trainable_parameters(model, cfg.train.train_only, "test", log=False)}
+    names = {n for n, p in model.named_parameters() if id(p) in trained}
+    assert names and all(n.startswith("decoder.") for n in names)
+    assert {"decoder.early_control.weight", "decoder.core.head.weight"} <= names
+    # The single sample's own decoder (there is one, a copy of the samples') stays as it is, and so does the rest.
+    assert any(n.startswith("point_decoder.") for n, _ in model.named_parameters())
+
+
 def test_shipped_configs_parse_and_name_registered_models() -> None:
     from wagdat.registry import registered_models
 
