@@ -319,7 +319,7 @@ def test_session34_decoder_config_trains_the_samples_decoder_and_keeps_the_singl
 
     cfg = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft34_decoder_slow.toml")
     slow = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft33_early_control_slow.toml")
-    # The shipped phase's config (its loss, rate and seed) with the whole decoder trained, every epoch kept for the
+    # The early controls' config (its loss, rate and seed) with the whole decoder trained, every epoch kept for the
     # recipe's mean of epochs 2 and 3.
     assert cfg.model.options == slow.model.options
     assert (cfg.train.lr, cfg.train.seed) == (slow.train.lr, slow.train.seed)
