@@ -118,8 +118,16 @@ once "$RUNS/wagdat_early_control.pt" wagdat checkpoint sampling "$RUNS/wagdat_ft
 # The whole samples' decoder at the same rate (session 34), three epochs; the shipped file is the mean of the second
 # and third epochs' weights (the config keeps every epoch's).
 train vehicles_ft34_decoder_slow.toml "$RUNS/wagdat_ft34_decoder_slow" "$RUNS/wagdat_early_control.pt" --epochs 3
-once "$RUNS/wagdat_shipped.pt" wagdat checkpoint average "$RUNS/wagdat_ft34_decoder_slow/epoch_002.pt" \
-  "$RUNS/wagdat_ft34_decoder_slow/epoch_003.pt" --out "$RUNS/wagdat_shipped.pt"
+once "$RUNS/wagdat_decoder34.pt" wagdat checkpoint average "$RUNS/wagdat_ft34_decoder_slow/epoch_002.pt" \
+  "$RUNS/wagdat_ft34_decoder_slow/epoch_003.pt" --out "$RUNS/wagdat_decoder34.pt"
+# The same decoder again from that file (session 35), two runs of two epochs side by side (one thread each): half
+# the rate, and the roundabout's scenes twice per epoch (as the intersection's); the shipped file is the mean of the
+# four epochs' weights.
+train vehicles_ft35_decoder_slower.toml "$RUNS/wagdat_ft35_decoder_slower" "$RUNS/wagdat_decoder34.pt" --epochs 2
+train vehicles_ft35_decoder_ra.toml "$RUNS/wagdat_ft35_decoder_ra" "$RUNS/wagdat_decoder34.pt" --epochs 2
+once "$RUNS/wagdat_shipped.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_decoder_slower/epoch_001.pt" \
+  "$RUNS/wagdat_ft35_decoder_slower/epoch_002.pt" "$RUNS/wagdat_ft35_decoder_ra/epoch_001.pt" \
+  "$RUNS/wagdat_ft35_decoder_ra/epoch_002.pt" --out "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
 

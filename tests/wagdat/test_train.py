@@ -333,6 +333,21 @@ def test_session34_decoder_config_trains_the_samples_decoder_and_keeps_the_singl
     assert any(n.startswith("point_decoder.") for n, _ in model.named_parameters())
 
 
+def test_session35_decoder_configs_differ_from_session34s_in_rate_seed_and_roundabout_weight_only() -> None:
+    base = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft34_decoder_slow.toml")
+    slower = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_decoder_slower.toml")
+    ra = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_decoder_ra.toml")
+    for cfg in (slower, ra):
+        # The same model, loss and trained part (the samples' decoder), every epoch kept for the recipe's mean.
+        assert cfg.model.options == base.model.options
+        assert cfg.train.train_only == ("decoder",) and cfg.train.keep_epochs and cfg.train.threads == 1
+        assert cfg.train.seed not in (base.train.seed, slower.train.seed if cfg is ra else ra.train.seed)
+    assert slower.train.lr == base.train.lr / 2 and slower.train.source_weights == base.train.source_weights
+    # The chain's intersection twice per epoch stays (TOML tables merge through extends); the roundabout joins it.
+    assert base.train.source_weights == {"intersection": 2.0}
+    assert ra.train.lr == base.train.lr and ra.train.source_weights == {"intersection": 2.0, "roundabout": 2.0}
+
+
 def test_shipped_configs_parse_and_name_registered_models() -> None:
     from wagdat.registry import registered_models
 
