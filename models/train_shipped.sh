@@ -125,9 +125,16 @@ once "$RUNS/wagdat_decoder34.pt" wagdat checkpoint average "$RUNS/wagdat_ft34_de
 # four epochs' weights.
 train vehicles_ft35_decoder_slower.toml "$RUNS/wagdat_ft35_decoder_slower" "$RUNS/wagdat_decoder34.pt" --epochs 2
 train vehicles_ft35_decoder_ra.toml "$RUNS/wagdat_ft35_decoder_ra" "$RUNS/wagdat_decoder34.pt" --epochs 2
-once "$RUNS/wagdat_shipped.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_decoder_slower/epoch_001.pt" \
+once "$RUNS/wagdat_decoder35.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_decoder_slower/epoch_001.pt" \
   "$RUNS/wagdat_ft35_decoder_slower/epoch_002.pt" "$RUNS/wagdat_ft35_decoder_ra/epoch_001.pt" \
-  "$RUNS/wagdat_ft35_decoder_ra/epoch_002.pt" --out "$RUNS/wagdat_shipped.pt"
+  "$RUNS/wagdat_ft35_decoder_ra/epoch_002.pt" --out "$RUNS/wagdat_decoder35.pt"
+# A second round from that mean, both at half the rate: the roundabout twice per epoch, and the highway ramp twice;
+# the shipped file is the mean of these four epochs' weights.
+train vehicles_ft35_round2_ra.toml "$RUNS/wagdat_ft35_round2_ra" "$RUNS/wagdat_decoder35.pt" --epochs 2
+train vehicles_ft35_round2_hr.toml "$RUNS/wagdat_ft35_round2_hr" "$RUNS/wagdat_decoder35.pt" --epochs 2
+once "$RUNS/wagdat_shipped.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_round2_ra/epoch_001.pt" \
+  "$RUNS/wagdat_ft35_round2_ra/epoch_002.pt" "$RUNS/wagdat_ft35_round2_hr/epoch_001.pt" \
+  "$RUNS/wagdat_ft35_round2_hr/epoch_002.pt" --out "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
 

@@ -64,7 +64,7 @@ def test_every_step_reads_what_an_earlier_step_wrote(commands: list[list[str]]) 
             written.add(str(out))
         else:
             raise AssertionError(f"a step the recipe does not know: {argv}")
-    assert trained == 31
+    assert trained == 33
     assert {"out/wagdat_shipped.pt", "out/mm_mlp/best.pt"} <= written
 
 
