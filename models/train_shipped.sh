@@ -121,8 +121,8 @@ train vehicles_ft34_decoder_slow.toml "$RUNS/wagdat_ft34_decoder_slow" "$RUNS/wa
 once "$RUNS/wagdat_decoder34.pt" wagdat checkpoint average "$RUNS/wagdat_ft34_decoder_slow/epoch_002.pt" \
   "$RUNS/wagdat_ft34_decoder_slow/epoch_003.pt" --out "$RUNS/wagdat_decoder34.pt"
 # The same decoder again from that file (session 35), two runs of two epochs side by side (one thread each): half
-# the rate, and the roundabout's scenes twice per epoch (as the intersection's); the shipped file is the mean of the
-# four epochs' weights.
+# the rate, and the roundabout's scenes twice per epoch (as the intersection's); the mean of their four epochs'
+# weights is the second round's start.
 train vehicles_ft35_decoder_slower.toml "$RUNS/wagdat_ft35_decoder_slower" "$RUNS/wagdat_decoder34.pt" --epochs 2
 train vehicles_ft35_decoder_ra.toml "$RUNS/wagdat_ft35_decoder_ra" "$RUNS/wagdat_decoder34.pt" --epochs 2
 once "$RUNS/wagdat_decoder35.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_decoder_slower/epoch_001.pt" \

@@ -335,26 +335,22 @@ def test_session34_decoder_config_trains_the_samples_decoder_and_keeps_the_singl
 
 def test_session35_decoder_configs_differ_from_session34s_in_rate_seed_and_network_weights_only() -> None:
     base = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft34_decoder_slow.toml")
-    slower = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_decoder_slower.toml")
-    ra = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_decoder_ra.toml")
-    for cfg in (slower, ra):
-        # The same model, loss and trained part (the samples' decoder), every epoch kept for the recipe's mean.
+    names = ("decoder_slower", "decoder_ra", "round2_ra", "round2_hr")
+    slower, ra, r2_ra, r2_hr = (TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft35_{n}.toml") for n in names)
+    for cfg in (slower, ra, r2_ra, r2_hr):
+        # The same model, loss and trained part (the samples' decoder), every epoch kept for the recipe's means.
         assert cfg.model.options == base.model.options
         assert cfg.train.train_only == ("decoder",) and cfg.train.keep_epochs and cfg.train.threads == 1
-    assert len({base.train.seed, slower.train.seed, ra.train.seed}) == 3  # three draws of the batches
+    # Five draws of the batches.
+    assert len({base.train.seed, slower.train.seed, ra.train.seed, r2_ra.train.seed, r2_hr.train.seed}) == 5
     assert slower.train.lr == base.train.lr / 2 and slower.train.source_weights == base.train.source_weights
     # The chain's intersection twice per epoch stays (TOML tables merge through extends); the roundabout joins it.
     assert base.train.source_weights == {"intersection": 2.0}
     assert ra.train.lr == base.train.lr and ra.train.source_weights == {"intersection": 2.0, "roundabout": 2.0}
     # The second round: both at half the rate, the roundabout or the highway ramp twice beside the intersection.
-    r2_ra = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_round2_ra.toml")
-    r2_hr = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_round2_hr.toml")
-    for cfg in (r2_ra, r2_hr):
-        assert cfg.model.options == base.model.options and cfg.train.lr == slower.train.lr
-        assert cfg.train.train_only == ("decoder",) and cfg.train.keep_epochs and cfg.train.threads == 1
+    assert r2_ra.train.lr == r2_hr.train.lr == slower.train.lr
     assert r2_ra.train.source_weights == ra.train.source_weights
     assert r2_hr.train.source_weights == {"intersection": 2.0, "highway_ramp": 2.0}
-    assert len({base.train.seed, slower.train.seed, ra.train.seed, r2_ra.train.seed, r2_hr.train.seed}) == 5
 
 
 def test_shipped_configs_parse_and_name_registered_models() -> None:
