@@ -70,3 +70,22 @@ def test_service_latency(tmp_path: Path) -> None:
     for label in ("samples as lists (the default)", "samples as base64"):
         assert f"| {label}: p50 / forward ratio" in out
     assert "| overload: only 200 and 503" in out and "| exit code after SIGTERM" in out
+
+
+def test_single_from_samples(dataset: Path) -> None:
+    out = _run(
+        "single_from_samples.py",
+        *("--dataset", str(dataset), "--scenes", "2", "--train-scenes", "2", "--epochs", "1", "--threads", "1"),
+    )
+    rows = [line for line in out.splitlines() if line.startswith("| ") and "---" not in line][1:]
+    assert [row.split("|")[1].strip().split(":")[0] for row in rows] == [
+        "the single sample (shipped K = 1)",
+        "the sample nearest to it",
+        "pick",
+        "mix",
+        "best of the 20 (oracle)",
+    ]
+    # The oracle is the best of the samples, so no single choice among them beats it on any network.
+    oracle = [float(cell) for cell in rows[-1].strip("|").split("|")[1:]]
+    for row in rows[1:3]:
+        assert all(float(cell) >= best - 1e-6 for cell, best in zip(row.strip("|").split("|")[1:], oracle, strict=True))

@@ -353,6 +353,16 @@ def test_session35_decoder_configs_differ_from_session34s_in_rate_seed_and_netwo
     assert r2_hr.train.source_weights == {"intersection": 2.0, "highway_ramp": 2.0}
 
 
+def test_session36_round3_configs_change_round2s_seed_and_context_dropout_only() -> None:
+    r2_ra = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_round2_ra.toml")
+    ra, dropout = (TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft36_round3_{n}.toml") for n in ("ra", "dropout"))
+    assert len({r2_ra.train.seed, ra.train.seed, dropout.train.seed}) == 3
+    assert r2_ra.train.context_dropout == 0.1 and dropout.train.context_dropout == 0.3
+    assert ra.model.options == dropout.model.options == r2_ra.model.options
+    assert ra.replace_train(seed=r2_ra.train.seed).train == r2_ra.train
+    assert dropout.replace_train(seed=r2_ra.train.seed, context_dropout=0.1).train == r2_ra.train
+
+
 def test_shipped_configs_parse_and_name_registered_models() -> None:
     from wagdat.registry import registered_models
 
