@@ -129,12 +129,17 @@ once "$RUNS/wagdat_decoder35.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_de
   "$RUNS/wagdat_ft35_decoder_slower/epoch_002.pt" "$RUNS/wagdat_ft35_decoder_ra/epoch_001.pt" \
   "$RUNS/wagdat_ft35_decoder_ra/epoch_002.pt" --out "$RUNS/wagdat_decoder35.pt"
 # A second round from that mean, both at half the rate: the roundabout twice per epoch, and the highway ramp twice;
-# the shipped file is the mean of these four epochs' weights.
+# the mean of these four epochs' weights (shipped in session 35).
 train vehicles_ft35_round2_ra.toml "$RUNS/wagdat_ft35_round2_ra" "$RUNS/wagdat_decoder35.pt" --epochs 2
 train vehicles_ft35_round2_hr.toml "$RUNS/wagdat_ft35_round2_hr" "$RUNS/wagdat_decoder35.pt" --epochs 2
-once "$RUNS/wagdat_shipped.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_round2_ra/epoch_001.pt" \
+once "$RUNS/wagdat_round2.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_round2_ra/epoch_001.pt" \
   "$RUNS/wagdat_ft35_round2_ra/epoch_002.pt" "$RUNS/wagdat_ft35_round2_hr/epoch_001.pt" \
-  "$RUNS/wagdat_ft35_round2_hr/epoch_002.pt" --out "$RUNS/wagdat_shipped.pt"
+  "$RUNS/wagdat_ft35_round2_hr/epoch_002.pt" --out "$RUNS/wagdat_round2.pt"
+# A decoder of their own for the scenes without a context map (session 36), a copy of the samples' decoder trained
+# alone for one epoch on the scenes context dropout hides (0.99 of them); the scenes with a map decode as before.
+# Session 36 ran it with --threads 2 (8 minutes); the config's one thread takes about twice as long.
+train vehicles_ft36_nomap_decoder.toml "$RUNS/wagdat_ft36_nomap_decoder" "$RUNS/wagdat_round2.pt" --epochs 1
+once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft36_nomap_decoder/best.pt" "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
 

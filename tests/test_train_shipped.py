@@ -62,9 +62,12 @@ def test_every_step_reads_what_an_earlier_step_wrote(commands: list[list[str]]) 
             sources = [a for a in argv[3:] if a.endswith(".pt") and a != out]
             assert sources and all(s in written for s in sources), argv
             written.add(str(out))
+        elif argv[0] == "cp" and len(argv) == 3:  # the last run's best.pt as the end product
+            assert argv[1] in written, argv
+            written.add(argv[2])
         else:
             raise AssertionError(f"a step the recipe does not know: {argv}")
-    assert trained == 33
+    assert trained == 34
     assert {"out/wagdat_shipped.pt", "out/mm_mlp/best.pt"} <= written
 
 

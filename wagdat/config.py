@@ -350,6 +350,14 @@ class DecoderConfig:
             as before). Our addition, to test whether the pooled graph encoding carries the turn's trend
             (tightening or unwinding) poorly, as MM-MLP reads it from the same numbers: two epochs from the
             shipped weights moved nothing (``vehicles_ft28_skip.toml``, RESULTS.md).
+        nomap_decoder: the K samples of agents in a scene without a context map (``context_valid`` False, or no
+            patches at all: a network the service holds no map for) come from a decoder of their own, a copy of
+            the main one (its weights copied from the main decoder when a run starts from a checkpoint without
+            it); scenes with a map decode as before. Our addition, session 36: each decoder round trained with
+            the map moved the held-out town, which has none, the wrong way, while the decoder trained on scenes
+            without their patches alone took 2.2 % off its minADE_20 (RESULTS.md, "A decoder for networks
+            without a map"). Train it alone with a high context dropout: ``train_only = ["nomap_decoder"]``,
+            ``context_dropout = 0.99`` (``vehicles_ft36_nomap_decoder.toml``). Needs a variant with context.
         displacement_cv_residual: the displacement decoder predicts the residual on top of the constant-velocity
             displacement (our addition: it starts training from a sane prior).
         heading_min_step_m: the displacement decoder keeps the previous heading when a step moves less than this
@@ -374,6 +382,7 @@ class DecoderConfig:
     first_step_steer_rate_scale: float = 1.0
     early_control_steps: int = 0
     kinematic_skip: bool = False
+    nomap_decoder: bool = False
     displacement_cv_residual: bool = True
     heading_min_step_m: float = 0.05
 
@@ -387,6 +396,8 @@ class DecoderConfig:
             raise ValueError(
                 f"decoder.early_control_steps must be a non-negative integer, got {self.early_control_steps!r}"
             )
+        if not isinstance(self.nomap_decoder, bool):
+            raise ValueError(f"decoder.nomap_decoder must be true or false, got {self.nomap_decoder!r}")
         if not isinstance(self.initial_steer_hidden, int) or self.initial_steer_hidden < 0:
             raise ValueError(
                 f"decoder.initial_steer_hidden must be a non-negative integer, got {self.initial_steer_hidden!r}"
@@ -546,6 +557,8 @@ class ModelConfig:
             "loss.initial_steer_weight": self.loss.initial_steer_weight > 0,
             "decoder.early_control_steps": self.decoder.early_control_steps > 0,
         }
+        if self.decoder.nomap_decoder and not self.uses_context:
+            raise ValueError("decoder.nomap_decoder decodes the scenes without a context map: variant 'T' reads none")
         used = [name for name, on in bicycle_only.items() if on]
         if used and self.decoder_kind != "bicycle":
             raise ValueError(

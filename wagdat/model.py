@@ -239,6 +239,8 @@ class SocialWaGDAT(nn.Module):
         self.point_decoder: nn.Module | None = copy.deepcopy(self.decoder) if lat.point_decoder else None
         # latent.point_encoder: the single sample's own copy of the history encoder's graph attention.
         self.point_encoder: GDATEncoder | None = copy.deepcopy(self.history_encoder) if lat.point_encoder else None
+        # decoder.nomap_decoder: the K samples' decoder for scenes without a context map, a copy (no random draws).
+        self.nomap_decoder: nn.Module | None = copy.deepcopy(self.decoder) if dec.nomap_decoder else None
         # decoder.initial_steer_hidden: an MLP refining the estimated steering at t0 (zero at first). Built last,
         # so the other parts draw the same initial weights with or without it.
         self.initial_steer_mlp: nn.Sequential | None = None
@@ -253,11 +255,12 @@ class SocialWaGDAT(nn.Module):
     # ------------------------------------------------------------------ TrainableModel
     def warm_start_copies(self, loaded: set[str]) -> list[str]:
         """After a warm start that set the state-dict keys ``loaded`` (loaded, or kept fresh on purpose): a
-        ``point_decoder`` / ``point_encoder`` the checkpoint lacked starts as a copy of the loaded main decoder /
-        history encoder. Returns the keys so filled."""
+        ``point_decoder`` / ``nomap_decoder`` / ``point_encoder`` the checkpoint lacked starts as a copy of the
+        loaded main decoder / history encoder. Returns the keys so filled."""
         filled = []
         for name, copy_of, source in (
             ("point_decoder", self.point_decoder, self.decoder),
+            ("nomap_decoder", self.nomap_decoder, self.decoder),
             ("point_encoder", self.point_encoder, self.history_encoder),
         ):
             if copy_of is None or any(k.startswith(f"{name}.") for k in loaded):
@@ -387,6 +390,7 @@ class SocialWaGDAT(nn.Module):
         axles: tuple[Tensor, Tensor],
         steps: int,
         decoder: nn.Module | None = None,
+        no_map: Tensor | None = None,
     ) -> Tensor:
         """Decode in the agents' t0 frames.
 
@@ -394,10 +398,20 @@ class SocialWaGDAT(nn.Module):
             v_h: [M, D] history encodings; z: [M, K, Z]; speed0, delta0: [M]; axles: (l_f, l_r), [M] each.
             steps: T_f.
             decoder: the module to decode with (default ``self.decoder``; the single sample's ``point_decoder``).
+            no_map: [M] (``_no_map``): with the default decoder, these agents (scenes without a context map)
+                decode with ``decoder.nomap_decoder`` instead.
 
         Returns:
             [M, K, T_f, 3] poses in each agent's t0 frame.
         """
+        if decoder is None and no_map is not None and bool(no_map.any()):
+            if bool(no_map.all()):
+                return self._decode(v_h, z, speed0, delta0, axles, steps, self.nomap_decoder)
+            out = z.new_empty(z.shape[0], z.shape[1], steps, POSE_DIM)
+            for rows, part in ((~no_map, self.decoder), (no_map, self.nomap_decoder)):
+                ax = (axles[0][rows], axles[1][rows])
+                out[rows] = self._decode(v_h[rows], z[rows], speed0[rows], delta0[rows], ax, steps, part)
+            return out
         m, k, _ = z.shape
         x = torch.cat([v_h[:, None].expand(-1, k, -1), z], dim=-1).reshape(m * k, -1)  # [M*K, D+Z]
         rep = lambda t: t[:, None].expand(-1, k).reshape(m * k)  # noqa: E731 - [M] -> [M*K]
@@ -410,6 +424,16 @@ class SocialWaGDAT(nn.Module):
             else:
                 poses = decoder(x, rep(speed0), steps, self.dt)
         return poses.view(m, k, steps, POSE_DIM)
+
+    def _no_map(self, context_valid: Tensor | None, agent: Tensor) -> Tensor | None:
+        """``[M]``: which of the agents selected by ``agent`` [B, N] are in a scene without a context map
+        (``context_valid`` False, or no patches at all: ``None``); ``None`` for a model without
+        ``decoder.nomap_decoder``, whose samples all come from the main decoder."""
+        if self.nomap_decoder is None:
+            return None
+        if context_valid is None:
+            return agent.new_ones(int(agent.sum()))
+        return (~context_valid.bool())[:, None].expand_as(agent)[agent]
 
     def _decoder_input(self, v_h: Tensor, inputs: _HistoryInputs, agent: Tensor) -> Tensor:
         """The history encodings ``[M, D]`` the main decoder reads: ``v_h`` plus, with ``decoder.kinematic_skip``,
@@ -588,7 +612,8 @@ class SocialWaGDAT(nn.Module):
                 noise = with_lattice_axes(noise, self._latent_axes(logvar, 2))
             z = reparameterize(mean, logvar, noise)
             v_dec = self._decoder_input(v_h, inputs, agent)
-            local = self._decode(v_dec, z, speed0, delta0, axles, steps)  # [M, S, T, 3]
+            no_map = self._no_map(ctx_valid, agent)
+            local = self._decode(v_dec, z, speed0, delta0, axles, steps, no_map=no_map)  # [M, S, T, 3]
             if draws > num_samples:
                 with torch.profiler.record_function("select"):
                     method = sample_select or self.config.latent.sample_select
@@ -767,7 +792,8 @@ class SocialWaGDAT(nn.Module):
         ph = batch.history.new_zeros(())  # placeholder so every key exists
         speed0, delta0, axles = self._agent_dynamics(batch, inputs, sel, v_h)
         v_dec = self._decoder_input(v_h, inputs, sel)
-        local = self._decode(v_dec, z, speed0, delta0, axles, steps)  # [M, 1(+K)(+1), T_f, 3]
+        no_map = self._no_map(ctx_valid, sel)
+        local = self._decode(v_dec, z, speed0, delta0, axles, steps, no_map=no_map)  # [M, 1(+K)(+1), T_f, 3]
         if self.point_decoder is not None:  # its own decoder, fed its own history encoding: [M, 1, T_f, 3] appended
             assert z_point is not None and v_p_all is not None
             point_local = self._decode(v_p_all[sel], z_point, speed0, delta0, axles, steps, self.point_decoder)

@@ -539,6 +539,22 @@ def _point_parts_only(model: nn.Module, trained: list[nn.Parameter], where: str)
     return True
 
 
+def _nomap_decoder_only(model: nn.Module, trained: list[nn.Parameter], settings: TrainSettings, where: str) -> bool:
+    """Whether every trained parameter belongs to ``decoder.nomap_decoder``, which only the scenes without a context
+    map reach: then ``context_dropout`` must hide some (a UserError if it is 0)."""
+    if getattr(model, "nomap_decoder", None) is None:
+        return False
+    chosen = {id(p) for p in trained}
+    if not all(_has_prefix(n, ("nomap_decoder",)) for n, p in model.named_parameters() if id(p) in chosen):
+        return False
+    if settings.context_dropout <= 0:
+        raise UserError(
+            f"{where}: [train] train_only selects decoder.nomap_decoder, which only scenes without a context map "
+            "reach: set [train] context_dropout (0.99 trains it on nearly every scene)"
+        )
+    return True
+
+
 def _all_reduce_sum(values: Tensor, dist: DistInfo) -> Tensor:
     if dist.enabled:
         torch.distributed.all_reduce(values, op=torch.distributed.ReduceOp.SUM)
@@ -968,6 +984,7 @@ def train(
     # Before DDP wraps the model: it registers gradient hooks for the parameters that require gradients.
     trained = _trainable_parameters(model, settings.train_only, where, dist.is_main)
     point_only = _point_parts_only(model, trained, where)
+    nomap_only = _nomap_decoder_only(model, trained, settings, where)
     if point_only and dist.is_main:
         logger.info("only the single sample's parts learn: training on its term alone (no K-sample decode)")
     wrapped: nn.Module = _LossModule(model, point_only)
@@ -1040,6 +1057,9 @@ def train(
             batch = batch.to(dev)
             terms = wrapped(batch)
             loss = terms["loss"]
+            if nomap_only and not loss.requires_grad:  # no scene of this batch lost its map: a step of zeros, which
+                # every replica of a distributed run takes as well
+                loss = loss + sum(p.sum() for p in trained) * 0.0
             if not loss.requires_grad:
                 raise UserError(f"{where}: [train] train_only {list(settings.train_only)}: no loss term reaches them")
             if not torch.isfinite(loss):

@@ -1226,3 +1226,37 @@ def test_initial_steer_options_with_a_single_history_step() -> None:
     batch = synthetic_batch(2, 4, 1, 6, generator=torch.Generator().manual_seed(0), spread_m=25.0)
     terms = model.training_loss(batch)
     assert float(terms["steer"].detach()) == 0.0 and bool(torch.isfinite(terms["loss"]))
+
+
+def test_nomap_decoder_decodes_only_the_scenes_without_a_context_map(tmp_path) -> None:
+    ref = _model()
+    model = _model(decoder={"nomap_decoder": True})
+    # a warm start from a checkpoint without it copies the main decoder into it, so it decodes as before
+    _warm_start(model, {"predictor": "wagdat", "state_dict": ref.state_dict()}, "ref.pt", "wagdat", False)
+    torch.testing.assert_close(model.nomap_decoder.state_dict(), model.decoder.state_dict())
+    batch = replace(_batch(), context_valid=torch.tensor([True, False, True]))
+    torch.testing.assert_close(_seeded(model, batch), _seeded(ref, batch))
+    torch.nn.init.normal_(model.nomap_decoder.core.head.weight, std=0.1)
+    out, before = _seeded(model, batch), _seeded(ref, batch)
+    torch.testing.assert_close(out[[0, 2]], before[[0, 2]])  # the scenes with a map: the main decoder
+    real = batch.agent_mask[1]
+    assert real.any() and not torch.allclose(out[1][real], before[1][real])  # the scene without: its own
+    torch.testing.assert_close(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
+    # No patches at all (a network the service holds no map for): every scene decodes with it.
+    bare = replace(batch, context_history=None, context_future=None, context_valid=None)
+    out, before = _seeded(model, bare), _seeded(ref, bare)
+    for scene in range(3):
+        real = bare.agent_mask[scene]
+        assert not torch.allclose(out[scene][real], before[scene][real])
+    # Training: only the map-less scene's agents reach it.
+    model.train()
+    for valid, reaches in ((torch.tensor([True, False, True]), True), (torch.ones(3, dtype=torch.bool), False)):
+        model.zero_grad()
+        model.training_loss(replace(batch, context_valid=valid))["variety"].backward()
+        grads = [p.grad for p in model.nomap_decoder.parameters()]
+        assert any(g is not None and bool(g.any()) for g in grads) == reaches
+    model.eval()
+    save_model(tmp_path / "n.pt", "wagdat", model)  # a checkpoint keeps it (weights_only load)
+    torch.testing.assert_close(_seeded(load_predictor(tmp_path / "n.pt"), batch), _seeded(model, batch))
+    with pytest.raises(UserError, match="nomap_decoder"):
+        SocialWaGDAT.from_config({"variant": "T", "decoder": {"nomap_decoder": True}}, EXTRA)

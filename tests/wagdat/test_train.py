@@ -353,7 +353,7 @@ def test_session35_decoder_configs_differ_from_session34s_in_rate_seed_and_netwo
     assert r2_hr.train.source_weights == {"intersection": 2.0, "highway_ramp": 2.0}
 
 
-def test_session36_round3_configs_change_round2s_seed_and_context_dropout_only() -> None:
+def test_session36_configs_change_round2s_seed_dropout_and_trained_part_only() -> None:
     r2_ra = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_round2_ra.toml")
     ra, dropout = (TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft36_round3_{n}.toml") for n in ("ra", "dropout"))
     assert len({r2_ra.train.seed, ra.train.seed, dropout.train.seed}) == 3
@@ -361,6 +361,17 @@ def test_session36_round3_configs_change_round2s_seed_and_context_dropout_only()
     assert ra.model.options == dropout.model.options == r2_ra.model.options
     assert ra.replace_train(seed=r2_ra.train.seed).train == r2_ra.train
     assert dropout.replace_train(seed=r2_ra.train.seed, context_dropout=0.1).train == r2_ra.train
+    # The shipped no-map decoder: session 35's half-rate decoder run with the option on, trained alone on the scenes
+    # context dropout hides.
+    slower = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft35_decoder_slower.toml")
+    nomap = TrainConfig.from_toml(CONFIG_DIR / "vehicles_ft36_nomap_decoder.toml")
+    assert nomap.model.options["decoder"] == {**slower.model.options.get("decoder", {}), "nomap_decoder": True}
+    assert {k: v for k, v in nomap.model.options.items() if k != "decoder"} == {
+        k: v for k, v in slower.model.options.items() if k != "decoder"
+    }
+    changed = {"seed": slower.train.seed, "train_only": slower.train.train_only, "context_dropout": 0.1}
+    assert nomap.train.train_only == ("nomap_decoder",) and nomap.train.context_dropout == 0.99
+    assert nomap.replace_train(**changed).train == slower.train
 
 
 def test_shipped_configs_parse_and_name_registered_models() -> None:
@@ -580,6 +591,31 @@ def test_training_the_single_samples_parts_alone_skips_the_k_samples(
         write_config(tmp_path / "z.toml", "wagdat", only, point + "[model.loss]\npoint_weight = 0\n")
     )
     with pytest.raises(UserError, match="point_weight is 0"):
+        train(dataset, off, tmp_path / "c", device="cpu", init_from=tmp_path / "a" / "best.pt")
+    assert not (tmp_path / "c").exists()
+
+
+def test_training_the_nomap_decoder_alone_moves_it_alone_and_needs_context_dropout(
+    dataset: Path, tmp_path: Path
+) -> None:
+    small = "max_train_scenes = 16\nval_max_scenes = 8\npatience = 0\n"
+    base = write_config(tmp_path / "base.toml", "wagdat", small)
+    train(dataset, TrainConfig.from_toml(base).replace_train(epochs=1), tmp_path / "a", device="cpu")
+    nomap = "[model.decoder]\nnomap_decoder = true\n"
+    only = small + 'train_only = ["nomap_decoder"]\nlr = 1e-2\n'
+    cfg = TrainConfig.from_toml(write_config(tmp_path / "n.toml", "wagdat", only + "context_dropout = 0.5", nomap))
+    result = train(dataset, cfg, tmp_path / "b", device="cpu", init_from=tmp_path / "a" / "best.pt")
+    before, after = read_checkpoint(tmp_path / "a" / "best.pt")[0]["state_dict"], result.model.state_dict()
+    moved = {k for k in after if k not in before or not torch.equal(after[k], before[k])}
+    assert moved and all(k.startswith("nomap_decoder.") for k in moved)
+    # It started as the main decoder and learned: its weights differ from the main decoder's now.
+    assert any(
+        not torch.equal(after[k], after["nomap_decoder." + k[len("decoder.") :]])
+        for k in after
+        if k.startswith("decoder.")
+    )
+    off = TrainConfig.from_toml(write_config(tmp_path / "z.toml", "wagdat", only, nomap))
+    with pytest.raises(UserError, match="context_dropout"):
         train(dataset, off, tmp_path / "c", device="cpu", init_from=tmp_path / "a" / "best.pt")
     assert not (tmp_path / "c").exists()
 
