@@ -1057,8 +1057,8 @@ def train(
             batch = batch.to(dev)
             terms = wrapped(batch)
             loss = terms["loss"]
-            if nomap_only and not loss.requires_grad:  # no scene of this batch lost its map: a step of zeros, which
-                # every replica of a distributed run takes as well
+            if nomap_only and not loss.requires_grad:  # no scene of this batch lost its map: a step with zero
+                # gradients (Adam's moments still move it), which every replica of a distributed run takes as well
                 loss = loss + sum(p.sum() for p in trained) * 0.0
             if not loss.requires_grad:
                 raise UserError(f"{where}: [train] train_only {list(settings.train_only)}: no loss term reaches them")
