@@ -525,14 +525,17 @@ class _LossModule(nn.Module):
 POINT_PARTS = ("point_latent", "point_decoder", "point_encoder")
 
 
+def _trains_only(model: nn.Module, trained: list[nn.Parameter], prefixes: tuple[str, ...]) -> bool:
+    """Whether every trained parameter's name lies under one of the module ``prefixes``."""
+    chosen = {id(p) for p in trained}
+    return all(_has_prefix(n, prefixes) for n, p in model.named_parameters() if id(p) in chosen)
+
+
 def _point_parts_only(model: nn.Module, trained: list[nn.Parameter], where: str) -> bool:
     """Whether every trained parameter belongs to the single sample's parts (``latent.point_latent``,
     ``point_decoder``, ``point_encoder``): then only the point term reaches them and ``point_loss`` gives its gradients
     without the K-sample decode. Raises a UserError when that term is off (``loss.point_weight = 0``)."""
-    if getattr(model, "point_latent", None) is None:
-        return False
-    chosen = {id(p) for p in trained}
-    if not all(_has_prefix(n, POINT_PARTS) for n, p in model.named_parameters() if id(p) in chosen):
+    if getattr(model, "point_latent", None) is None or not _trains_only(model, trained, POINT_PARTS):
         return False
     if model.config.loss.point_weight <= 0:
         raise UserError(f"{where}: [train] train_only selects the single sample's parts, but loss.point_weight is 0")
@@ -542,10 +545,7 @@ def _point_parts_only(model: nn.Module, trained: list[nn.Parameter], where: str)
 def _nomap_decoder_only(model: nn.Module, trained: list[nn.Parameter], settings: TrainSettings, where: str) -> bool:
     """Whether every trained parameter belongs to ``decoder.nomap_decoder``, which only the scenes without a context
     map reach: then ``context_dropout`` must hide some (a UserError if it is 0)."""
-    if getattr(model, "nomap_decoder", None) is None:
-        return False
-    chosen = {id(p) for p in trained}
-    if not all(_has_prefix(n, ("nomap_decoder",)) for n, p in model.named_parameters() if id(p) in chosen):
+    if getattr(model, "nomap_decoder", None) is None or not _trains_only(model, trained, ("nomap_decoder",)):
         return False
     if settings.context_dropout <= 0:
         raise UserError(
