@@ -506,14 +506,21 @@ class SocialWaGDAT(nn.Module):
 
     def initial_state(self, batch: SceneBatch) -> InitialState:
         """The decoder's starting point for every real agent of ``batch`` (no gradients; for the benchmarks that
-        look at the first step). With the displacement decoder the steering angles are 0."""
+        look at the first step): the samples' decoder's, or ``decoder.nomap_decoder``'s for the agents of scenes
+        without a context map. With the displacement decoder the steering angles are 0."""
         with torch.inference_mode():
             inputs, agent = self._history_inputs(batch), batch.agent_mask.bool()
-            v_h = self._encode_history(inputs, self._context_valid(batch, inputs.patches), False)[0][agent]
+            context_valid = self._context_valid(batch, inputs.patches)
+            v_h = self._encode_history(inputs, context_valid, False)[0][agent]
             speed0, delta0, (l_f, l_r) = self._agent_dynamics(batch, inputs, agent, v_h)
             delta = delta0
             if isinstance(self.decoder, BicycleDecoder):
-                delta = self.decoder.initial_delta(self._decoder_input(v_h, inputs, agent), speed0, delta0, l_f, l_r)
+                x = self._decoder_input(v_h, inputs, agent)
+                delta = self.decoder.initial_delta(x, speed0, delta0, l_f, l_r)
+                no_map = self._no_map(context_valid, agent)
+                if isinstance(self.nomap_decoder, BicycleDecoder) and no_map is not None and bool(no_map.any()):
+                    own = self.nomap_decoder.initial_delta(x, speed0, delta0, l_f, l_r)
+                    delta = torch.where(no_map, own, delta)
             return InitialState(v_h, speed0, delta0, delta, l_f, l_r)
 
     def _prior(self, v_h: Tensor) -> tuple[Tensor, Tensor, Tensor]:

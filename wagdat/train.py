@@ -823,11 +823,14 @@ def _warm_start(
     kept_fresh = {k for k in own if _has_prefix(k, fresh)}  # init_fresh: not to be filled either
     copies = warm_copies(set(shared) | kept_fresh) if callable(warm_copies) else []
     if log:
-        fresh = sorted(k for k in own if k not in shared and k not in copies)
+        left = sorted(k for k in own if k not in shared and k not in copies)
         logger.info(
             "initialised from %s: %d tensors copied, %d filled from the model's own loaded parts, %d fresh %s",
-            source, len(shared), len(copies), len(fresh), fresh,
+            source, len(shared), len(copies), len(left), left,
         )  # fmt: skip
+        unused = sorted(k for k in payload["state_dict"] if k not in shared and not _has_prefix(k, fresh))
+        if unused:  # e.g. a part the checkpoint has and the config leaves off: the new run will not have it
+            logger.warning("%s: %d of its tensors not used by the configured model: %s", source, len(unused), unused)
 
 
 def _trainable_parameters(model: nn.Module, prefixes: tuple[str, ...], where: str, log: bool) -> list[nn.Parameter]:

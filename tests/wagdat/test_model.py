@@ -1242,6 +1242,16 @@ def test_nomap_decoder_decodes_only_the_scenes_without_a_context_map(tmp_path) -
     real = batch.agent_mask[1]
     assert real.any() and not torch.allclose(out[1][real], before[1][real])  # the scene without: its own
     torch.testing.assert_close(model.predict(batch, 2, mode="mean"), ref.predict(batch, 2, mode="mean"))
+    # Where the rollouts start: the map-less scene's agents from its decoder's initial steering, the others as before.
+    offset = {"initial_steer_offset_rad": 0.3}
+    steer_ref, steer = _model(decoder=offset), _model(decoder={**offset, "nomap_decoder": True})
+    _warm_start(steer, {"predictor": "wagdat", "state_dict": steer_ref.state_dict()}, "ref.pt", "wagdat", False)
+    assert isinstance(steer.nomap_decoder, BicycleDecoder) and steer.nomap_decoder.initial_steer is not None
+    torch.nn.init.constant_(steer.nomap_decoder.initial_steer.bias, 0.5)
+    own, main = steer.initial_state(batch).delta, steer_ref.initial_state(batch).delta
+    rows = (~batch.context_valid)[:, None].expand_as(batch.agent_mask)[batch.agent_mask.bool()]
+    torch.testing.assert_close(own[~rows], main[~rows])
+    assert not torch.allclose(own[rows], main[rows])
     # No patches at all (a network the service holds no map for): every scene decodes with it.
     bare = replace(batch, context_history=None, context_future=None, context_valid=None)
     out, before = _seeded(model, bare), _seeded(ref, bare)

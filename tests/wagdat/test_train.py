@@ -7,6 +7,7 @@ side's ``build_dataset`` keep every run to a second or two.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import socket
@@ -596,7 +597,7 @@ def test_training_the_single_samples_parts_alone_skips_the_k_samples(
 
 
 def test_training_the_nomap_decoder_alone_moves_it_alone_and_needs_context_dropout(
-    dataset: Path, tmp_path: Path
+    dataset: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
     small = "max_train_scenes = 16\nval_max_scenes = 8\npatience = 0\n"
     base = write_config(tmp_path / "base.toml", "wagdat", small)
@@ -618,6 +619,11 @@ def test_training_the_nomap_decoder_alone_moves_it_alone_and_needs_context_dropo
     with pytest.raises(UserError, match="context_dropout"):
         train(dataset, off, tmp_path / "c", device="cpu", init_from=tmp_path / "a" / "best.pt")
     assert not (tmp_path / "c").exists()
+    # A config without the option, started from that file, drops the no-map decoder: the log says which tensors.
+    with caplog.at_level(logging.WARNING, logger="wagdat.train"):
+        train(dataset, TrainConfig.from_toml(base), tmp_path / "d", device="cpu", init_from=tmp_path / "b" / "best.pt")
+    unused = [r.getMessage() for r in caplog.records if "not used by the configured model" in r.getMessage()]
+    assert len(unused) == 1 and "nomap_decoder." in unused[0] and "'decoder." not in unused[0]
 
 
 def test_early_stopping_and_time_budget(dataset: Path, tmp_path: Path) -> None:
