@@ -135,10 +135,24 @@ train vehicles_ft35_round2_hr.toml "$RUNS/wagdat_ft35_round2_hr" "$RUNS/wagdat_d
 once "$RUNS/wagdat_round2.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_round2_ra/epoch_001.pt" \
   "$RUNS/wagdat_ft35_round2_ra/epoch_002.pt" "$RUNS/wagdat_ft35_round2_hr/epoch_001.pt" \
   "$RUNS/wagdat_ft35_round2_hr/epoch_002.pt" --out "$RUNS/wagdat_round2.pt"
-# A decoder of their own for the scenes without a context map (session 36), a copy of the samples' decoder trained
-# alone for one epoch on the scenes context dropout hides (0.99 of them); the scenes with a map decode as before.
-# Session 36 ran it with --threads 2 (8 minutes); the config's one thread takes about twice as long.
-train vehicles_ft36_nomap_decoder.toml "$RUNS/wagdat_ft36_nomap_decoder" "$RUNS/wagdat_round2.pt" --epochs 1
+# A third round from that mean (session 36): the roundabout twice in both runs, one of them with three times the
+# context dropout; and a fourth from the third's mean (session 37): the roundabout twice, and the highway ramp twice.
+# Each round's start is the mean of the round before's four epochs.
+train vehicles_ft36_round3_ra.toml "$RUNS/wagdat_ft36_round3_ra" "$RUNS/wagdat_round2.pt" --epochs 2
+train vehicles_ft36_round3_dropout.toml "$RUNS/wagdat_ft36_round3_dropout" "$RUNS/wagdat_round2.pt" --epochs 2
+once "$RUNS/wagdat_round3.pt" wagdat checkpoint average "$RUNS/wagdat_ft36_round3_ra/epoch_001.pt" \
+  "$RUNS/wagdat_ft36_round3_ra/epoch_002.pt" "$RUNS/wagdat_ft36_round3_dropout/epoch_001.pt" \
+  "$RUNS/wagdat_ft36_round3_dropout/epoch_002.pt" --out "$RUNS/wagdat_round3.pt"
+train vehicles_ft37_round4_ra.toml "$RUNS/wagdat_ft37_round4_ra" "$RUNS/wagdat_round3.pt" --epochs 2
+train vehicles_ft37_round4_hr.toml "$RUNS/wagdat_ft37_round4_hr" "$RUNS/wagdat_round3.pt" --epochs 2
+once "$RUNS/wagdat_round4.pt" wagdat checkpoint average "$RUNS/wagdat_ft37_round4_ra/epoch_001.pt" \
+  "$RUNS/wagdat_ft37_round4_ra/epoch_002.pt" "$RUNS/wagdat_ft37_round4_hr/epoch_001.pt" \
+  "$RUNS/wagdat_ft37_round4_hr/epoch_002.pt" --out "$RUNS/wagdat_round4.pt"
+# A decoder of their own for the scenes without a context map (session 36; from the fourth round's mean since
+# session 37), a copy of the samples' decoder trained alone for one epoch on the scenes context dropout hides (0.99
+# of them); the scenes with a map decode as before. Sessions 36-37 ran it with --threads 2 (8 minutes); the config's
+# one thread takes about twice as long.
+train vehicles_ft36_nomap_decoder.toml "$RUNS/wagdat_ft36_nomap_decoder" "$RUNS/wagdat_round4.pt" --epochs 1
 once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft36_nomap_decoder/best.pt" "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline

@@ -375,6 +375,14 @@ def test_session36_configs_change_round2s_seed_dropout_and_trained_part_only() -
     assert nomap.replace_train(**changed).train == slower.train
 
 
+def test_session37_configs_change_round2s_seeds_only() -> None:
+    for net in ("ra", "hr"):
+        round2 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft35_round2_{net}.toml")
+        round4 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft37_round4_{net}.toml")
+        assert round4.train.seed != round2.train.seed and round4.model.options == round2.model.options
+        assert round4.replace_train(seed=round2.train.seed).train == round2.train
+
+
 def test_shipped_configs_parse_and_name_registered_models() -> None:
     from wagdat.registry import registered_models
 
