@@ -56,6 +56,16 @@ once() {
   run "$@"
 }
 
+# decoder_round NAME_A NAME_B START OUT: two two-epoch runs of the samples' decoder from START (configs
+# vehicles_NAME.toml, every epoch kept), then the mean of their four epochs' weights as OUT.
+decoder_round() {
+  local a=$1 b=$2 start=$3 out=$4
+  train "vehicles_$a.toml" "$RUNS/wagdat_$a" "$start" --epochs 2
+  train "vehicles_$b.toml" "$RUNS/wagdat_$b" "$start" --epochs 2
+  once "$out" wagdat checkpoint average "$RUNS/wagdat_$a/epoch_001.pt" "$RUNS/wagdat_$a/epoch_002.pt" \
+    "$RUNS/wagdat_$b/epoch_001.pt" "$RUNS/wagdat_$b/epoch_002.pt" --out "$out"
+}
+
 # Phases 1-3: one run, resumed with each config (the budget counts every phase: 30, 105, 150 minutes).
 for phase in vehicles.toml vehicles_finetune.toml vehicles_finetune2.toml; do
   train "$phase" "$RUNS/wagdat" -
@@ -123,31 +133,15 @@ once "$RUNS/wagdat_decoder34.pt" wagdat checkpoint average "$RUNS/wagdat_ft34_de
 # The same decoder again from that file (session 35), two runs of two epochs side by side (one thread each): half
 # the rate, and the roundabout's scenes twice per epoch (as the intersection's); the mean of their four epochs'
 # weights is the second round's start.
-train vehicles_ft35_decoder_slower.toml "$RUNS/wagdat_ft35_decoder_slower" "$RUNS/wagdat_decoder34.pt" --epochs 2
-train vehicles_ft35_decoder_ra.toml "$RUNS/wagdat_ft35_decoder_ra" "$RUNS/wagdat_decoder34.pt" --epochs 2
-once "$RUNS/wagdat_decoder35.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_decoder_slower/epoch_001.pt" \
-  "$RUNS/wagdat_ft35_decoder_slower/epoch_002.pt" "$RUNS/wagdat_ft35_decoder_ra/epoch_001.pt" \
-  "$RUNS/wagdat_ft35_decoder_ra/epoch_002.pt" --out "$RUNS/wagdat_decoder35.pt"
+decoder_round ft35_decoder_slower ft35_decoder_ra "$RUNS/wagdat_decoder34.pt" "$RUNS/wagdat_decoder35.pt"
 # A second round from that mean, both at half the rate: the roundabout twice per epoch, and the highway ramp twice;
 # the mean of these four epochs' weights (shipped in session 35).
-train vehicles_ft35_round2_ra.toml "$RUNS/wagdat_ft35_round2_ra" "$RUNS/wagdat_decoder35.pt" --epochs 2
-train vehicles_ft35_round2_hr.toml "$RUNS/wagdat_ft35_round2_hr" "$RUNS/wagdat_decoder35.pt" --epochs 2
-once "$RUNS/wagdat_round2.pt" wagdat checkpoint average "$RUNS/wagdat_ft35_round2_ra/epoch_001.pt" \
-  "$RUNS/wagdat_ft35_round2_ra/epoch_002.pt" "$RUNS/wagdat_ft35_round2_hr/epoch_001.pt" \
-  "$RUNS/wagdat_ft35_round2_hr/epoch_002.pt" --out "$RUNS/wagdat_round2.pt"
+decoder_round ft35_round2_ra ft35_round2_hr "$RUNS/wagdat_decoder35.pt" "$RUNS/wagdat_round2.pt"
 # A third round from that mean (session 36): the roundabout twice in both runs, one of them with three times the
 # context dropout; and a fourth from the third's mean (session 37): the roundabout twice, and the highway ramp twice.
 # Each round's start is the mean of the round before's four epochs.
-train vehicles_ft36_round3_ra.toml "$RUNS/wagdat_ft36_round3_ra" "$RUNS/wagdat_round2.pt" --epochs 2
-train vehicles_ft36_round3_dropout.toml "$RUNS/wagdat_ft36_round3_dropout" "$RUNS/wagdat_round2.pt" --epochs 2
-once "$RUNS/wagdat_round3.pt" wagdat checkpoint average "$RUNS/wagdat_ft36_round3_ra/epoch_001.pt" \
-  "$RUNS/wagdat_ft36_round3_ra/epoch_002.pt" "$RUNS/wagdat_ft36_round3_dropout/epoch_001.pt" \
-  "$RUNS/wagdat_ft36_round3_dropout/epoch_002.pt" --out "$RUNS/wagdat_round3.pt"
-train vehicles_ft37_round4_ra.toml "$RUNS/wagdat_ft37_round4_ra" "$RUNS/wagdat_round3.pt" --epochs 2
-train vehicles_ft37_round4_hr.toml "$RUNS/wagdat_ft37_round4_hr" "$RUNS/wagdat_round3.pt" --epochs 2
-once "$RUNS/wagdat_round4.pt" wagdat checkpoint average "$RUNS/wagdat_ft37_round4_ra/epoch_001.pt" \
-  "$RUNS/wagdat_ft37_round4_ra/epoch_002.pt" "$RUNS/wagdat_ft37_round4_hr/epoch_001.pt" \
-  "$RUNS/wagdat_ft37_round4_hr/epoch_002.pt" --out "$RUNS/wagdat_round4.pt"
+decoder_round ft36_round3_ra ft36_round3_dropout "$RUNS/wagdat_round2.pt" "$RUNS/wagdat_round3.pt"
+decoder_round ft37_round4_ra ft37_round4_hr "$RUNS/wagdat_round3.pt" "$RUNS/wagdat_round4.pt"
 # A decoder of their own for the scenes without a context map (session 36; from the fourth round's mean since
 # session 37), a copy of the samples' decoder trained alone for one epoch on the scenes context dropout hides (0.99
 # of them); the scenes with a map decode as before. Sessions 36-37 ran it with --threads 2 (8 minutes); the config's
