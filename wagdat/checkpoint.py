@@ -334,11 +334,12 @@ def format_description(info: dict[str, Any]) -> str:
     if "epochs" in meta or "dataset" in meta:
         minutes = f", {meta['wall_time_s'] / 60:.1f} min" if "wall_time_s" in meta else ""
         where = f" on {meta['device']} x {meta.get('world_size', 1)}" if "device" in meta else ""
+        epochs = meta.get("epochs", "?")
         lines.append(
             (
                 "trained",
                 f"on {meta.get('dataset', '?')} with {meta.get('config_file') or 'a config'}: "
-                f"{meta.get('epochs', '?')} epochs{minutes}{where}",
+                f"{epochs} epoch{'' if epochs == 1 else 's'}{minutes}{where}",
             )
         )
     else:

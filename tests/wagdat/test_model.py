@@ -848,6 +848,9 @@ def test_checkpoint_info_command_describes_what_a_checkpoint_holds(tmp_path, cap
     assert "on data/x with c.toml: 3 epochs, 1.5 min on cpu x 1" in out
     assert "epoch 2: minADE_20 0.500 m, ADE_1 1.250 m (40 validation agents)" in out
     assert f"the mean of 2: {paths[0]} ({version})" in out
+    save_model(tmp_path / "one.pt", "wagdat", trained, {**meta, "epochs": 1})
+    assert _cli("checkpoint", "info", str(tmp_path / "one.pt")) == 0
+    assert "with c.toml: 1 epoch, 1.5 min" in capsys.readouterr().out
     assert _cli("checkpoint", "info", "--json", paths[1]) == 0
     (info,) = json.loads(capsys.readouterr().out)
     assert info["config"] == plain.config_dict() and info["parameters"] == params and info["meta"] == {}
