@@ -379,8 +379,11 @@ def test_session37_configs_change_round2s_seeds_only() -> None:
     for net in ("ra", "hr"):
         round2 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft35_round2_{net}.toml")
         round4 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft37_round4_{net}.toml")
-        assert round4.train.seed != round2.train.seed and round4.model.options == round2.model.options
-        assert round4.replace_train(seed=round2.train.seed).train == round2.train
+        round5 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft37_round5_{net}.toml")
+        assert len({round2.train.seed, round4.train.seed, round5.train.seed}) == 3
+        for later in (round4, round5):
+            assert later.model.options == round2.model.options
+            assert later.replace_train(seed=round2.train.seed).train == round2.train
 
 
 def test_shipped_configs_parse_and_name_registered_models() -> None:
