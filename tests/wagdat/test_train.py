@@ -375,15 +375,17 @@ def test_session36_configs_change_round2s_seed_dropout_and_trained_part_only() -
     assert nomap.replace_train(**changed).train == slower.train
 
 
-def test_session37_configs_change_round2s_seeds_only() -> None:
+def test_later_rounds_change_round2s_seeds_only() -> None:
     for net in ("ra", "hr"):
         round2 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft35_round2_{net}.toml")
-        round4 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft37_round4_{net}.toml")
-        round5 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft37_round5_{net}.toml")
-        assert len({round2.train.seed, round4.train.seed, round5.train.seed}) == 3
-        for later in (round4, round5):
-            assert later.model.options == round2.model.options
-            assert later.replace_train(seed=round2.train.seed).train == round2.train
+        later = [
+            TrainConfig.from_toml(CONFIG_DIR / f"vehicles_{name}_{net}.toml")
+            for name in ("ft37_round4", "ft37_round5", "ft38_round6")
+        ]
+        assert len({round2.train.seed, *(c.train.seed for c in later)}) == 1 + len(later)
+        for cfg in later:
+            assert cfg.model.options == round2.model.options
+            assert cfg.replace_train(seed=round2.train.seed).train == round2.train
 
 
 def test_shipped_configs_parse_and_name_registered_models() -> None:
