@@ -8,9 +8,12 @@ few scenes only; the figures themselves are the benchmarks' business, here only 
 
 from __future__ import annotations
 
+import importlib.util
+import json
 import subprocess
 import sys
 from pathlib import Path
+from types import ModuleType
 
 import pytest
 
@@ -70,6 +73,50 @@ def test_service_latency(tmp_path: Path) -> None:
     for label in ("samples as lists (the default)", "samples as base64"):
         assert f"| {label}: p50 / forward ratio" in out
     assert "| overload: only 200 and 503" in out and "| exit code after SIGTERM" in out
+    row = _shipped_figures().latency_summary(out)  # the rows shipped_figures.py quotes, parsed from the real table
+    assert row["forward_ms"] > 0 and row["lists_ratio"] > 0 and row["base64_ratio"] > 0
+    assert row["only_200_503"] is True and row["exit_code"] == 0
+
+
+def _shipped_figures() -> ModuleType:
+    spec = importlib.util.spec_from_file_location("shipped_figures", ROOT / "benchmarks" / "shipped_figures.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # its dataclass looks its module up while the module runs
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_shipped_figures(dataset: Path, tmp_path: Path) -> None:
+    # The test split, the held-out evaluation (the same tiny dataset without its maps) and a short roundabout
+    # co-simulation behind a real server, on the shipped models; the demo and the latency runs are tested on their own.
+    out = _run(
+        "shipped_figures.py",
+        *("--dataset", str(dataset), "--heldout", str(dataset), "--out", str(tmp_path)),
+        *("--max-scenes", "2", "--plot-scenes", "0"),
+        *("--parts", "offline,heldout,cosim", "--cosim", "ra", "--cosim-duration", "10", "--cosim-seeds", "1"),
+    )
+    summary = json.loads((tmp_path / "shipped_figures.json").read_text())
+    assert set(summary["offline"]) == {"roundabout", "intersection", "highway_ramp"}
+    for row in summary["offline"].values():
+        assert row["minADE_20"] > 0 and row["vs_mm_mlp"] > 0 and row["best_other"] in {"mm-mlp", "cvm", "cvm-s", "lr"}
+    assert summary["heldout"]["vs_cvm"] > 0
+    assert summary["cosim"]["ra"]["scored"] > 0 and summary["cosim"]["ra"]["vs_cvm"] > 0
+    assert set(summary["times_s"]) == {"eval", "eval_heldout", "cosim_ra"}
+    assert "| roundabout |" in out and "| ra |" in out
+    assert (tmp_path / "eval" / "results.json").is_file() and (tmp_path / "cosim_ra" / "results.json").is_file()
+
+
+def test_shipped_figures_refuses_a_missing_dataset(tmp_path: Path) -> None:
+    done = subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "shipped_figures.py"), "--dataset", str(tmp_path / "none")],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 2 and "none is missing (needed by the offline part" in done.stderr
+    assert not (tmp_path / "none").exists()
 
 
 def test_single_from_samples(dataset: Path) -> None:
