@@ -216,24 +216,34 @@ def latency_summary(table: str) -> dict:
     return row
 
 
+def _table(caption: str, header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    lines = [caption, "", "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    return [*lines, *("| " + " | ".join(row) + " |" for row in rows), ""]
+
+
 def markdown(summary: dict[str, Any]) -> str:
     lines = [f"# The shipped model's figures ({summary['model_dir']})", ""]
     if "offline" in summary:
-        lines += [
-            "Test split, 5 s: minADE_20 / minFDE_20 (m), against MM-MLP, the margin over the best other model, K = 1,",
-            "miss rate, KDE-NLL, cross-collision, feasible steps.",
-            "",
-            "| network | minADE/minFDE | vs MM-MLP | margin | K = 1 | miss | NLL | collision | feasible |",
-            "|---|---|---|---|---|---|---|---|---|",
+        rows = [
+            [
+                net,
+                f"{r['minADE_20']:.4f}/{r['minFDE_20']:.4f}",
+                f"{r['vs_mm_mlp']:.3f}x" if "vs_mm_mlp" in r else "-",
+                f"{r['margin_pct']:.1f} % ({r['best_other']})" if "margin_pct" in r else "-",
+                f"{r['ADE_1']:.3f}",
+                f"{r['miss_rate']:.3f}",
+                f"{r['kde_nll']:.2f}",
+                f"{r['cross_collision']:.4f}",
+                f"{r['feasible']:.5f}",
+            ]
+            for net, r in summary["offline"].items()
         ]
-        for net, r in summary["offline"].items():
-            vs = f"{r['vs_mm_mlp']:.3f}x" if "vs_mm_mlp" in r else "-"
-            margin = f"{r['margin_pct']:.1f} % ({r['best_other']})" if "margin_pct" in r else "-"
-            lines.append(
-                f"| {net} | {r['minADE_20']:.4f}/{r['minFDE_20']:.4f} | {vs} | {margin} | {r['ADE_1']:.3f} | "
-                f"{r['miss_rate']:.3f} | {r['kde_nll']:.2f} | {r['cross_collision']:.4f} | {r['feasible']:.5f} |"
-            )
-        lines.append("")
+        header = ["network", "minADE/minFDE", "vs MM-MLP", "margin", "K = 1", "miss", "NLL", "collision", "feasible"]
+        caption = (
+            "Test split, 5 s: minADE_20 / minFDE_20 (m), against MM-MLP, the margin over the best other model, "
+            "K = 1 ADE, miss rate, KDE-NLL, cross-collision, feasible steps."
+        )
+        lines += _table(caption, header, rows)
     if "heldout" in summary:
         r = summary["heldout"]
         vs = f", {r['vs_cvm']:.3f}x CVM" if "vs_cvm" in r else ""
@@ -243,28 +253,37 @@ def markdown(summary: dict[str, Any]) -> str:
             "",
         ]
     if "cosim" in summary:
-        lines += ["Co-simulation, 5 s: minADE_20 (m).", "", "| run | wagdat | vs CVM | MM-MLP | miss | scored | wall |"]
-        lines.append("|---|---|---|---|---|---|---|")
-        for name, r in summary["cosim"].items():
-            vs = f"{r['vs_cvm']:.4f}x" if "vs_cvm" in r else "-"
-            mm = f"{r['mm_mlp']:.4f}" if "mm_mlp" in r else "-"
-            lines.append(
-                f"| {name} | {r['min_ade']:.4f} | {vs} | {mm} | {100 * r['miss_rate']:.1f} % | {r['scored']} | "
-                f"{r['wall_s']:.0f} s |"
-            )
-        lines.append("")
+        rows = [
+            [
+                name,
+                f"{r['min_ade']:.4f}",
+                f"{r['vs_cvm']:.4f}x" if "vs_cvm" in r else "-",
+                f"{r['mm_mlp']:.4f}" if "mm_mlp" in r else "-",
+                f"{100 * r['miss_rate']:.1f} %",
+                str(r["scored"]),
+                f"{r['wall_s']:.0f} s",
+            ]
+            for name, r in summary["cosim"].items()
+        ]
+        header = ["run", "wagdat", "vs CVM", "MM-MLP", "miss", "scored", "wall"]
+        lines += _table("Co-simulation, 5 s: minADE_20 (m).", header, rows)
     if "demo" in summary:
         r = summary["demo"]
         lines += [f"`wagdat demo`: {r['wall_s']:.1f} s for the command; at 5 s {r['at_5s']}.", ""]
     if "latency" in summary:
-        lines += ["Service latency:", "", "| run | forward | lists p50 / forward | base64 | only 200/503 | exit |"]
-        lines.append("|---|---|---|---|---|---|")
-        for i, r in enumerate(summary["latency"], 1):
-            lines.append(
-                f"| {i} | {r['forward_ms']:.1f} ms | {r['lists_ratio']:.2f} | {r['base64_ratio']:.2f} | "
-                f"{r['only_200_503']} | {r['exit_code']:.0f} |"
-            )
-        lines.append("")
+        rows = [
+            [
+                str(i),
+                f"{r['forward_ms']:.1f} ms",
+                f"{r['lists_ratio']:.2f}",
+                f"{r['base64_ratio']:.2f}",
+                str(r["only_200_503"]),
+                f"{r['exit_code']:.0f}",
+            ]
+            for i, r in enumerate(summary["latency"], 1)
+        ]
+        header = ["run", "forward", "lists p50 / forward", "base64", "only 200/503", "exit"]
+        lines += _table("Service latency:", header, rows)
     lines.append("Wall time per command: " + ", ".join(f"{k} {v:.0f} s" for k, v in summary["times_s"].items()))
     return "\n".join(lines)
 
