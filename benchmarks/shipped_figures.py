@@ -88,6 +88,9 @@ class Runner:
     def wait(self, job: Job) -> None:
         code = job.proc.wait()
         self.times[job.name] = time.perf_counter() - job.started
+        print(
+            f"[{time.strftime('%H:%M:%S')}] {job.name}: exit code {code} after {self.times[job.name]:.0f} s", flush=True
+        )
         if code != 0:
             log = self.logs / f"{job.name}.log"
             tail = log.read_text(errors="replace")[-2000:]
