@@ -17,8 +17,8 @@ Outputs go where the README's commands put them: OUT/eval, OUT/eval_heldout, OUT
 OUT/cosim_town, OUT/demo; each command's log to OUT/shipped_figures_logs/NAME.log. The summary is printed as
 Markdown and written to OUT/shipped_figures.json (atomically). The margin over "the best other model" is over the
 models of these evaluations; pass ``--also FILE`` (a ``results.json`` of ``wagdat evaluate`` on the same split,
-such as the README's recurrent baselines' ``runs/eval_recurrent/results.json``) to count more. About 25 minutes on
-the 2-core machine with the defaults; the test split's evaluation is most of it. ``data/heldout`` and
+such as the README's recurrent baselines' ``runs/eval_recurrent/results.json``) to count more. 17 minutes on the
+2-core machine with the defaults (session 38); the test split's evaluation is most of it. ``data/heldout`` and
 ``data/heldout_net`` are built as the README's "Recording and datasets" says.
 """
 
@@ -45,7 +45,6 @@ sys.path.insert(0, str(REPO))
 from wagdat.io import atomic_write_json  # noqa: E402
 
 PARTS = ("offline", "heldout", "cosim", "demo", "latency")
-NETWORKS = ("roundabout", "intersection", "highway_ramp")
 COSIMS = {"ui": "intersection", "ra": "roundabout", "town": None}
 HORIZON = "5.0s"
 LATENCY_ROWS = {
