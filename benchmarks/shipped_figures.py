@@ -27,14 +27,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
-import socket
 import subprocess
 import sys
 import time
-import urllib.request
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -42,6 +38,8 @@ from typing import Any
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from sumo_scenarios.demo import serve  # noqa: E402
+from wagdat.errors import UserError  # noqa: E402
 from wagdat.io import atomic_write_json  # noqa: E402
 
 PARTS = ("offline", "heldout", "cosim", "demo", "latency")
@@ -97,43 +95,6 @@ class Runner:
 
     def run(self, name: str, argv: Sequence[str], env: dict[str, str] | None = None) -> None:
         self.wait(self.start(name, argv, env))
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@contextmanager
-def served(runner: Runner, model_dir: Path, timeout_s: float = 180.0) -> Iterator[str]:
-    """``wagdat serve --workers 2`` (one torch thread each) on a free loopback port, until the block ends."""
-    port = free_port()
-    argv = [*wagdat_cli(), "serve", "--model-dir", str(model_dir), "--workers", "2", "--port", str(port)]
-    proc = runner.start("serve", argv, env={"WAGDAT_TORCH_THREADS": "1"}).proc
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + timeout_s
-        while True:
-            if proc.poll() is not None:
-                raise SystemExit(f"the service exited with code {proc.returncode} (log {runner.logs}/serve.log)")
-            try:
-                with urllib.request.urlopen(f"{url}/readyz", timeout=5) as answer:
-                    if answer.status == 200:
-                        break
-            except OSError:
-                pass
-            if time.monotonic() > deadline:
-                raise SystemExit(f"the service was not ready after {timeout_s:.0f} s (log {runner.logs}/serve.log)")
-            time.sleep(1.0)
-        yield url
-    finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
 
 
 def read_json(path: Path) -> dict[str, Any]:
@@ -367,7 +328,8 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     if "cosim" in args.parts:
         summary["cosim"] = {}
-        with served(runner, model_dir) as url:
+        # the demo's own server helper: a free loopback port, /readyz, and a stop that leaves no worker behind
+        with serve(model_dir, runner.logs / "serve.log", workers=2) as url:
             for name in args.cosim:
                 cosim = [*wagdat_cli(), "cosim", "--service-url", url, "--models", "wagdat,mm-mlp,cvm", "--no-progress"]
                 scenario = COSIMS[name]
@@ -402,4 +364,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except UserError as exc:  # the service did not start: say why, without a traceback
+        raise SystemExit(f"error: {exc}") from None
