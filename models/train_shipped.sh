@@ -138,18 +138,19 @@ decoder_round ft35_decoder_slower ft35_decoder_ra "$RUNS/wagdat_decoder34.pt" "$
 # the mean of these four epochs' weights (shipped in session 35).
 decoder_round ft35_round2_ra ft35_round2_hr "$RUNS/wagdat_decoder35.pt" "$RUNS/wagdat_round2.pt"
 # A third round from that mean (session 36): the roundabout twice in both runs, one of them with three times the
-# context dropout; then a fourth to a seventh (sessions 37-39): the roundabout twice, and the highway ramp twice,
+# context dropout; then a fourth to an eighth (sessions 37-39): the roundabout twice, and the highway ramp twice,
 # with new seeds. Each round's start is the mean of the round before's four epochs.
 decoder_round ft36_round3_ra ft36_round3_dropout "$RUNS/wagdat_round2.pt" "$RUNS/wagdat_round3.pt"
 decoder_round ft37_round4_ra ft37_round4_hr "$RUNS/wagdat_round3.pt" "$RUNS/wagdat_round4.pt"
 decoder_round ft37_round5_ra ft37_round5_hr "$RUNS/wagdat_round4.pt" "$RUNS/wagdat_round5.pt"
 decoder_round ft38_round6_ra ft38_round6_hr "$RUNS/wagdat_round5.pt" "$RUNS/wagdat_round6.pt"
 decoder_round ft38_round7_ra ft38_round7_hr "$RUNS/wagdat_round6.pt" "$RUNS/wagdat_round7.pt"
-# A decoder of their own for the scenes without a context map (session 36; from the last round's mean, the seventh
+decoder_round ft39_round8_ra ft39_round8_hr "$RUNS/wagdat_round7.pt" "$RUNS/wagdat_round8.pt"
+# A decoder of their own for the scenes without a context map (session 36; from the last round's mean, the eighth
 # since session 39), a copy of the samples' decoder trained alone for one epoch on the scenes context dropout hides
-# (0.99 of them); the scenes with a map decode as before. Sessions 36-38 ran it with --threads 2 (7-9 minutes); the
+# (0.99 of them); the scenes with a map decode as before. Sessions 36-39 ran it with --threads 2 (7-9 minutes); the
 # config's one thread takes about twice as long.
-train vehicles_ft36_nomap_decoder.toml "$RUNS/wagdat_ft36_nomap_decoder" "$RUNS/wagdat_round7.pt" --epochs 1
+train vehicles_ft36_nomap_decoder.toml "$RUNS/wagdat_ft36_nomap_decoder" "$RUNS/wagdat_round8.pt" --epochs 1
 once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft36_nomap_decoder/best.pt" "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline

@@ -380,7 +380,7 @@ def test_later_rounds_change_round2s_seeds_only() -> None:
         round2 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft35_round2_{net}.toml")
         later = [
             TrainConfig.from_toml(CONFIG_DIR / f"vehicles_{name}_{net}.toml")
-            for name in ("ft37_round4", "ft37_round5", "ft38_round6", "ft38_round7")
+            for name in ("ft37_round4", "ft37_round5", "ft38_round6", "ft38_round7", "ft39_round8", "ft39_round9")
         ]
         assert len({round2.train.seed, *(c.train.seed for c in later)}) == 1 + len(later)
         for cfg in later:
