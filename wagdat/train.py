@@ -132,6 +132,10 @@ class TrainSettings:
             it needs; the time counted as the budget counts it, over every ``--resume``), so a run that the budget
             ends finishes at a low rate instead of stopping mid-descent.
         lr_final_factor: the rate at the end of the budget over ``lr`` (``cosine_budget`` only).
+        lr_scales: learning-rate multipliers by parameter-name prefix (TOML ``{ features = 0.2 }``): a trained
+            parameter learns at ``lr`` times the factor of the longest prefix its name starts with (1 where none
+            does), with the schedule applied on top, so a fine-tune can move the encoder more slowly than the
+            decoder. Each prefix must match a parameter that ``train_only`` trains.
     """
 
     lr: float = 1e-3
@@ -158,6 +162,7 @@ class TrainSettings:
     keep_epochs: bool = False
     lr_schedule: Literal["constant", "cosine_budget"] = "constant"
     lr_final_factor: float = 0.05
+    lr_scales: dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         weights = self.source_weights
@@ -166,6 +171,12 @@ class TrainSettings:
         ):
             raise ValueError(f"source_weights: must map source names to finite numbers >= 0, got {weights!r}")
         object.__setattr__(self, "source_weights", {k: float(v) for k, v in weights.items()})
+        scales = self.lr_scales
+        if not isinstance(scales, Mapping) or not all(
+            isinstance(k, str) and k and _is_number(v) and v > 0 for k, v in scales.items()
+        ):
+            raise ValueError(f"lr_scales: must map parameter-name prefixes to finite numbers > 0, got {scales!r}")
+        object.__setattr__(self, "lr_scales", {k: float(v) for k, v in scales.items()})
         if self.source_weights and self.bucket_pool_batches == 0:
             raise ValueError("source_weights: needs bucket_pool_batches > 0")
         for name in ("train_only", "init_fresh"):
@@ -852,6 +863,30 @@ def _trainable_parameters(model: nn.Module, prefixes: tuple[str, ...], where: st
     return [named[n] for n in sorted(chosen)]
 
 
+def _param_groups(
+    model: nn.Module, trained: list[nn.Parameter], scales: dict[str, float], where: str, log: bool
+) -> list[dict[str, Any]]:
+    """The optimizer's parameter groups: ``trained`` split by ``[train] lr_scales`` (the longest matching prefix
+    wins), each group with its ``lr_scale``; one group with scale 1 when no scale is given."""
+    if not scales:
+        return [{"params": trained, "lr_scale": 1.0}]
+    trained_ids = {id(p) for p in trained}
+    names = [n for n, p in model.named_parameters() if id(p) in trained_ids]
+    unmatched = [k for k in scales if not any(_has_prefix(n, (k,)) for n in names)]
+    if unmatched:
+        raise UserError(f"{where}: [train] lr_scales {unmatched} matches no trained parameter (see train_only)")
+    named = dict(model.named_parameters())
+    by_scale: dict[float, list[nn.Parameter]] = {}
+    for name in names:
+        matching = [k for k in scales if _has_prefix(name, (k,))]
+        scale = scales[max(matching, key=len)] if matching else 1.0
+        by_scale.setdefault(scale, []).append(named[name])
+    if log:
+        counts = ", ".join(f"x{s:g}: {len(ps)} tensors" for s, ps in sorted(by_scale.items()))
+        logger.info("learning-rate scales: %s", counts)
+    return [{"params": ps, "lr_scale": s} for s, ps in sorted(by_scale.items())]
+
+
 def budget_cosine_lr(lr: float, final_factor: float, fraction: float) -> float:
     """The ``cosine_budget`` rate at ``fraction`` of the budget (clipped to [0, 1]): ``lr`` at 0,
     ``lr * final_factor`` at 1, along a half cosine."""
@@ -1002,7 +1037,14 @@ def train(
             # 1.2 MB): broadcasting them from rank 0 before every forward pass would double the traffic.
             broadcast_buffers=False,
         )
-    optimizer = torch.optim.Adam(trained, lr=settings.lr, weight_decay=settings.weight_decay)
+    optimizer = torch.optim.Adam(
+        _param_groups(model, trained, settings.lr_scales, where, dist.is_main),
+        lr=settings.lr,
+        weight_decay=settings.weight_decay,
+    )
+    group_scales = [float(group["lr_scale"]) for group in optimizer.param_groups]
+    for group in optimizer.param_groups:
+        group["lr"] = settings.lr * group["lr_scale"]
 
     history: list[dict[str, Any]] = []
     ade_key = f"minADE_{settings.val_k}"
@@ -1012,12 +1054,19 @@ def train(
     bad_epochs = 0
     wall_before = 0.0
     if resume_state is not None:
+        stored_groups = len(resume_state["optimizer"]["param_groups"])
+        if stored_groups != len(group_scales):
+            raise UserError(
+                f"{where}: --resume: the run's optimizer has {stored_groups} parameter group(s), the config gives "
+                f"{len(group_scales)} ([train] lr_scales or train_only changed); start a new run with --init-from"
+            )
         optimizer.load_state_dict(resume_state["optimizer"])
         # The config's learning rate wins over the stored one, so a resumed run can continue at a lower rate.
-        for group in optimizer.param_groups:
-            if group["lr"] != settings.lr and dist.is_main and settings.lr_schedule == "constant":
-                logger.info("resumed optimizer: learning rate %g -> %g (config)", group["lr"], settings.lr)
-            group["lr"] = settings.lr
+        for group, scale in zip(optimizer.param_groups, group_scales, strict=True):
+            group["lr_scale"] = scale  # a run from before lr_scales stored none
+            if group["lr"] != settings.lr * scale and dist.is_main and settings.lr_schedule == "constant":
+                logger.info("resumed optimizer: learning rate %g -> %g (config)", group["lr"], settings.lr * scale)
+            group["lr"] = settings.lr * scale
         history = list(resume_state["history"])
         best = dict(resume_state["best"])
         start_epoch = int(resume_state["epoch"]) + 1
@@ -1082,7 +1131,7 @@ def train(
                     fraction = float(clock[1]) / dist.world_size / budget_s
                     rate = budget_cosine_lr(settings.lr, settings.lr_final_factor, fraction)
                     for group in optimizer.param_groups:
-                        group["lr"] = rate
+                        group["lr"] = rate * group["lr_scale"]
             optimizer.step()
             running.add(_loss_terms_to_float(terms))
             trained_scenes += batch.batch_size * dist.world_size
@@ -1097,7 +1146,7 @@ def train(
             "epoch": epoch,
             "train": running.means(),
             "train_s": time.perf_counter() - epoch_start,
-            "lr": float(optimizer.param_groups[0]["lr"]),  # at the epoch's last step
+            "lr": float(optimizer.param_groups[0]["lr"] / optimizer.param_groups[0]["lr_scale"]),  # at the last step
         }
         last_epoch = epoch == settings.epochs or out_of_time
         improved = False

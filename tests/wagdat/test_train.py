@@ -218,6 +218,8 @@ def test_config_round_trip_and_overrides(tmp_path: Path) -> None:
         ('[model]\nname = "x"\n[train]\nlr_schedule = "cosine_budget"\n', "needs max_train_minutes > 0"),
         ('[model]\nname = "x"\n[train]\nlr_schedule = "step"\n', "lr_schedule: must be"),
         ('[model]\nname = "x"\n[train]\nlr_final_factor = 2.0\n', "lr_final_factor: must be in [0, 1]"),
+        ('[model]\nname = "x"\n[train]\nlr_scales = { features = 0 }\n', "lr_scales: must map"),
+        ('[model]\nname = "x"\n[train]\nlr_scales = [0.2]\n', "lr_scales must be dict"),
         ("[train]\nlr = 0.1\n", "missing [model]"),
         ("[model]\nhidden = 3\n", "needs a 'name'"),
         ("[model\nname=", "not valid TOML"),
@@ -675,6 +677,51 @@ def test_cosine_budget_run_ends_at_the_final_rate(dataset: Path, tmp_path: Path)
     assert state["optimizer"]["param_groups"][0]["lr"] == pytest.approx(0.005)  # the budget was spent at once
     history = json.loads((tmp_path / "run" / "history.json").read_text())["epochs"]
     assert history[-1]["lr"] == pytest.approx(0.005)
+
+
+def test_lr_scales_give_each_prefix_its_rate_and_adams_first_step_follows() -> None:
+    """The longest matching prefix sets a parameter's rate; Adam's first step moves each weight by its rate."""
+    from wagdat.train import _param_groups
+
+    model = nn.Sequential(nn.Linear(3, 4), nn.Sequential(nn.Linear(4, 4), nn.Linear(4, 1)))
+    scales = {"1": 0.5, "1.1": 0.1}
+    groups = _param_groups(model, list(model.parameters()), scales, "test", log=False)
+    by_scale = {g["lr_scale"]: {id(p) for p in g["params"]} for g in groups}
+    assert by_scale == {
+        0.1: {id(model[1][1].weight), id(model[1][1].bias)},
+        0.5: {id(model[1][0].weight), id(model[1][0].bias)},
+        1.0: {id(model[0].weight), id(model[0].bias)},
+    }
+    optimizer = torch.optim.Adam(groups, lr=1e-2)
+    for group in optimizer.param_groups:
+        group["lr"] = 1e-2 * group["lr_scale"]
+    before = [p.detach().clone() for p in model.parameters()]
+    model(torch.randn(8, 3)).pow(2).sum().backward()
+    optimizer.step()
+    steps = [(p.detach() - b).abs().max().item() for p, b in zip(model.parameters(), before, strict=True)]
+    assert steps == pytest.approx([1e-2, 1e-2, 5e-3, 5e-3, 1e-3, 1e-3], rel=1e-3)
+    with pytest.raises(UserError, match=r"lr_scales \['2'\] matches no trained parameter"):
+        _param_groups(model, list(model.parameters()), {"2": 0.5}, "test", log=False)
+    with pytest.raises(UserError, match=r"lr_scales \['0'\] matches no trained parameter"):
+        _param_groups(model, list(model[1].parameters()), {"0": 0.5}, "test", log=False)  # frozen by train_only
+
+
+def test_lr_scales_through_training_and_resume(dataset: Path, tmp_path: Path) -> None:
+    """The stored rates are ``lr`` times each group's scale; a resume with other groups is refused cleanly."""
+    out = tmp_path / "run"
+    first = write_config(tmp_path / "a.toml", train="lr = 0.05\nlr_scales = { offset = 0.1 }")
+    args = ["train", "--dataset", str(dataset), "--out", str(out)]
+    assert run_cli([*args, "--config", str(first), "--epochs", "1"]) == 0
+    groups = torch.load(out / "train_state.pt", weights_only=True)["optimizer"]["param_groups"]
+    assert sorted((g["lr_scale"], g["lr"]) for g in groups) == [(0.1, pytest.approx(0.005)), (1.0, 0.05)]
+    assert json.loads((out / "history.json").read_text())["epochs"][0]["lr"] == pytest.approx(0.05)
+    second = write_config(tmp_path / "b.toml", train="lr = 0.01\nlr_scales = { offset = 0.5 }")
+    assert run_cli([*args, "--config", str(second), "--resume"]) == 0
+    groups = torch.load(out / "train_state.pt", weights_only=True)["optimizer"]["param_groups"]
+    assert sorted((g["lr_scale"], g["lr"]) for g in groups) == [(0.5, pytest.approx(0.005)), (1.0, 0.01)]
+    third = write_config(tmp_path / "c.toml", train="lr = 0.01")
+    with pytest.raises(UserError, match="2 parameter group\\(s\\), the config gives 1"):
+        train(dataset, TrainConfig.from_toml(third), out, device="cpu", resume=True, epochs=3)
 
 
 def test_context_pipeline_trains(dataset: Path, tmp_path: Path) -> None:
