@@ -390,6 +390,26 @@ def test_later_rounds_change_round2s_seeds_only() -> None:
             assert cfg.replace_train(seed=round2.train.seed).train == round2.train
 
 
+def test_session40_probes_change_round8_in_what_their_headers_say() -> None:
+    """The encoder probe trains the encoder too, at a fifth of the rate; the first-step probe triples the first
+    step's steering-rate bound; both keep round 8's runs otherwise (new seeds)."""
+    for net in ("ra", "hr"):
+        round8 = TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft39_round8_{net}.toml")
+        enc, first3 = (
+            TrainConfig.from_toml(CONFIG_DIR / f"vehicles_ft40_{n}_{net}.toml") for n in ("encoder_slow", "first3")
+        )
+        assert len({round8.train.seed, enc.train.seed, first3.train.seed}) == 3
+        assert enc.train.train_only == ("decoder", "features", "history_encoder")
+        assert enc.train.lr_scales == {"features": 0.2, "history_encoder": 0.2}
+        changed = {"seed": round8.train.seed, "train_only": round8.train.train_only, "lr_scales": {}}
+        assert enc.replace_train(**changed).train == round8.train and enc.model.options == round8.model.options
+        assert first3.model.options["decoder"] == {
+            **round8.model.options["decoder"],
+            "first_step_steer_rate_scale": 3.0,
+        }
+        assert first3.replace_train(seed=round8.train.seed).train == round8.train
+
+
 def test_shipped_configs_parse_and_name_registered_models() -> None:
     from wagdat.registry import registered_models
 
