@@ -146,12 +146,18 @@ decoder_round ft37_round5_ra ft37_round5_hr "$RUNS/wagdat_round4.pt" "$RUNS/wagd
 decoder_round ft38_round6_ra ft38_round6_hr "$RUNS/wagdat_round5.pt" "$RUNS/wagdat_round6.pt"
 decoder_round ft38_round7_ra ft38_round7_hr "$RUNS/wagdat_round6.pt" "$RUNS/wagdat_round7.pt"
 decoder_round ft39_round8_ra ft39_round8_hr "$RUNS/wagdat_round7.pt" "$RUNS/wagdat_round8.pt"
-# A decoder of their own for the scenes without a context map (session 36; from the last round's mean, the eighth
-# since session 39), a copy of the samples' decoder trained alone for one epoch on the scenes context dropout hides
-# (0.99 of them); the scenes with a map decode as before. Sessions 36-39 ran it with --threads 2 (7-9 minutes); the
-# config's one thread takes about twice as long.
-train vehicles_ft36_nomap_decoder.toml "$RUNS/wagdat_ft36_nomap_decoder" "$RUNS/wagdat_round8.pt" --epochs 1
-once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft36_nomap_decoder/best.pt" "$RUNS/wagdat_shipped.pt"
+# A ninth round with the faster first correction (session 40): the first step's steering-rate bound tripled in
+# every decoder. The single sample's decoder, which the rounds do not train, then adapts to it alone for three
+# epochs on its own term (1.5 minutes an epoch with --threads 2).
+decoder_round ft40_first3_ra ft40_first3_hr "$RUNS/wagdat_round8.pt" "$RUNS/wagdat_first3.pt"
+train vehicles_ft40_first3_point.toml "$RUNS/wagdat_ft40_first3_point" "$RUNS/wagdat_first3.pt" --epochs 3
+# A decoder of their own for the scenes without a context map (session 36; from the last round, since session 40
+# with the faster first correction as vehicles_ft40_first3_nomap.toml), a copy of the samples' decoder trained alone
+# for one epoch on the scenes context dropout hides (0.99 of them); the scenes with a map decode as before. Sessions
+# 36-40 ran it with --threads 2 (7-9 minutes); the config's one thread takes about twice as long.
+train vehicles_ft40_first3_nomap.toml "$RUNS/wagdat_ft40_first3_nomap" "$RUNS/wagdat_ft40_first3_point/best.pt" \
+  --epochs 1
+once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft40_first3_nomap/best.pt" "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
 
