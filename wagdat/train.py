@@ -867,7 +867,7 @@ def _param_groups(
     model: nn.Module, trained: list[nn.Parameter], scales: dict[str, float], where: str, log: bool
 ) -> list[dict[str, Any]]:
     """The optimizer's parameter groups: ``trained`` split by ``[train] lr_scales`` (the longest matching prefix
-    wins), each group with its ``lr_scale``; one group with scale 1 when no scale is given."""
+    wins), each group with its ``lr_scale`` and ``param_names``; one group with scale 1 when no scale is given."""
     if not scales:
         return [{"params": trained, "lr_scale": 1.0}]
     trained_ids = {id(p) for p in trained}
@@ -876,15 +876,16 @@ def _param_groups(
     if unmatched:
         raise UserError(f"{where}: [train] lr_scales {unmatched} matches no trained parameter (see train_only)")
     named = dict(model.named_parameters())
-    by_scale: dict[float, list[nn.Parameter]] = {}
+    by_scale: dict[float, list[str]] = {}
     for name in names:
         matching = [k for k in scales if _has_prefix(name, (k,))]
-        scale = scales[max(matching, key=len)] if matching else 1.0
-        by_scale.setdefault(scale, []).append(named[name])
+        by_scale.setdefault(scales[max(matching, key=len)] if matching else 1.0, []).append(name)
     if log:
-        counts = ", ".join(f"x{s:g}: {len(ps)} tensors" for s, ps in sorted(by_scale.items()))
+        counts = ", ".join(f"x{s:g}: {len(ns)} tensors" for s, ns in sorted(by_scale.items()))
         logger.info("learning-rate scales: %s", counts)
-    return [{"params": ps, "lr_scale": s} for s, ps in sorted(by_scale.items())]
+    # In the model's order of their first parameters (a new scale for the same parts keeps the groups as they were);
+    # the names travel with the optimizer's state, so that --resume can tell whether its groups still fit.
+    return [{"params": [named[n] for n in ns], "param_names": ns, "lr_scale": s} for s, ns in by_scale.items()]
 
 
 def budget_cosine_lr(lr: float, final_factor: float, fraction: float) -> float:
@@ -1055,12 +1056,20 @@ def train(
     wall_before = 0.0
     if resume_state is not None:
         stored_groups = len(resume_state["optimizer"]["param_groups"])
+        changed = "([train] lr_scales or train_only changed); start a new run with --init-from"
         if stored_groups != len(group_scales):
             raise UserError(
                 f"{where}: --resume: the run's optimizer has {stored_groups} parameter group(s), the config gives "
-                f"{len(group_scales)} ([train] lr_scales or train_only changed); start a new run with --init-from"
+                f"{len(group_scales)} {changed}"
             )
-        optimizer.load_state_dict(resume_state["optimizer"])
+        stored_names = [g.get("param_names") for g in resume_state["optimizer"]["param_groups"]]
+        names_now = [g.get("param_names") for g in optimizer.param_groups]
+        if any(n is not None for n in stored_names + names_now) and stored_names != names_now:
+            raise UserError(f"{where}: --resume: the run's optimizer groups other parameters than the config {changed}")
+        try:
+            optimizer.load_state_dict(resume_state["optimizer"])
+        except ValueError as exc:  # the same number of groups, of other sizes
+            raise UserError(f"{where}: --resume: the run's optimizer does not fit the config {changed}: {exc}") from exc
         # The config's learning rate wins over the stored one, so a resumed run can continue at a lower rate.
         for group, scale in zip(optimizer.param_groups, group_scales, strict=True):
             group["lr_scale"] = scale  # a run from before lr_scales stored none

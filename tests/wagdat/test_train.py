@@ -707,6 +707,8 @@ def test_lr_scales_give_each_prefix_its_rate_and_adams_first_step_follows() -> N
     scales = {"1": 0.5, "1.1": 0.1}
     groups = _param_groups(model, list(model.parameters()), scales, "test", log=False)
     by_scale = {g["lr_scale"]: {id(p) for p in g["params"]} for g in groups}
+    names = [["0.weight", "0.bias"], ["1.0.weight", "1.0.bias"], ["1.1.weight", "1.1.bias"]]
+    assert [g["param_names"] for g in groups] == names  # in the model's order, whatever the scales
     assert by_scale == {
         0.1: {id(model[1][1].weight), id(model[1][1].bias)},
         0.5: {id(model[1][0].weight), id(model[1][0].bias)},
@@ -735,13 +737,16 @@ def test_lr_scales_through_training_and_resume(dataset: Path, tmp_path: Path) ->
     groups = torch.load(out / "train_state.pt", weights_only=True)["optimizer"]["param_groups"]
     assert sorted((g["lr_scale"], g["lr"]) for g in groups) == [(0.1, pytest.approx(0.005)), (1.0, 0.05)]
     assert json.loads((out / "history.json").read_text())["epochs"][0]["lr"] == pytest.approx(0.05)
-    second = write_config(tmp_path / "b.toml", train="lr = 0.01\nlr_scales = { offset = 0.5 }")
+    second = write_config(tmp_path / "b.toml", train="lr = 0.01\nlr_scales = { offset = 2.0 }")
     assert run_cli([*args, "--config", str(second), "--resume"]) == 0
     groups = torch.load(out / "train_state.pt", weights_only=True)["optimizer"]["param_groups"]
-    assert sorted((g["lr_scale"], g["lr"]) for g in groups) == [(0.5, pytest.approx(0.005)), (1.0, 0.01)]
+    assert sorted((g["lr_scale"], g["lr"]) for g in groups) == [(1.0, 0.01), (2.0, pytest.approx(0.02))]
     third = write_config(tmp_path / "c.toml", train="lr = 0.01")
     with pytest.raises(UserError, match="2 parameter group\\(s\\), the config gives 1"):
         train(dataset, TrainConfig.from_toml(third), out, device="cpu", resume=True, epochs=3)
+    fourth = write_config(tmp_path / "d.toml", train="lr = 0.01\nlr_scales = { log_noise = 0.5 }")
+    with pytest.raises(UserError, match="optimizer groups other parameters than the config"):
+        train(dataset, TrainConfig.from_toml(fourth), out, device="cpu", resume=True, epochs=3)
 
 
 def test_context_pipeline_trains(dataset: Path, tmp_path: Path) -> None:
