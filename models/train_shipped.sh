@@ -151,13 +151,17 @@ decoder_round ft39_round8_ra ft39_round8_hr "$RUNS/wagdat_round7.pt" "$RUNS/wagd
 # epochs on its own term (1.5 minutes an epoch with --threads 2).
 decoder_round ft40_first3_ra ft40_first3_hr "$RUNS/wagdat_round8.pt" "$RUNS/wagdat_first3.pt"
 train vehicles_ft40_first3_point.toml "$RUNS/wagdat_ft40_first3_point" "$RUNS/wagdat_first3.pt" --epochs 3
+# A tenth round (session 41), the ninth's two runs again with new seeds from the point phase's best.pt: the ninth
+# round's mean with its adapted single sample's decoder, which the rounds do not train (nor the parts it reads), so
+# the model's single sample is the point phase's.
+decoder_round ft40_first3_round2_ra ft40_first3_round2_hr "$RUNS/wagdat_ft40_first3_point/best.pt" \
+  "$RUNS/wagdat_round10.pt"
 # A decoder of their own for the scenes without a context map (session 36; from the last round, since session 40
-# with the faster first correction as vehicles_ft40_first3_nomap.toml), a copy of the samples' decoder trained alone
-# for one epoch on the scenes context dropout hides (0.99 of them); the scenes with a map decode as before. Sessions
-# 36-40 ran it with --threads 2 (7-9 minutes); the config's one thread takes about twice as long.
-train vehicles_ft40_first3_nomap.toml "$RUNS/wagdat_ft40_first3_nomap" "$RUNS/wagdat_ft40_first3_point/best.pt" \
-  --epochs 1
-once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft40_first3_nomap/best.pt" "$RUNS/wagdat_shipped.pt"
+# with the faster first correction, since session 41 as vehicles_ft41_round10_nomap.toml), a copy of the samples'
+# decoder trained alone for one epoch on the scenes context dropout hides (0.99 of them); the scenes with a map decode
+# as before. Sessions 36-41 ran it with --threads 2 (7-9 minutes); the config's one thread takes about twice as long.
+train vehicles_ft41_round10_nomap.toml "$RUNS/wagdat_ft41_round10_nomap" "$RUNS/wagdat_round10.pt" --epochs 1
+once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft41_round10_nomap/best.pt" "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
 
