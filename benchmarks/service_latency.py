@@ -88,19 +88,23 @@ def start_server(
     cmd += ["--log-level", "warning"]
     with log.open("wb") as fh:
         proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env)
-    url = f"http://127.0.0.1:{port}"
+    return proc, wait_ready(proc, f"http://127.0.0.1:{port}", log)
+
+
+def wait_ready(proc: subprocess.Popen[bytes], url: str, log: Path, what: str = "server") -> str:
+    """``url`` once its ``/readyz`` answers 200 (at most 180 s); exits with the log's tail if the process dies."""
     deadline = time.monotonic() + 180
     while time.monotonic() < deadline:
         if proc.poll() is not None:
-            raise SystemExit(f"server exited with {proc.returncode}: {log.read_text()}")
+            raise SystemExit(f"{what} exited with {proc.returncode}: {log.read_text()[-3000:]}")
         try:
             if httpx.get(f"{url}/readyz", timeout=2).status_code == 200:
-                return proc, url
+                return url
         except httpx.TransportError:
             pass
         time.sleep(0.2)
     proc.kill()
-    raise SystemExit("server not ready in 180 s")
+    raise SystemExit(f"{what} not ready in 180 s")
 
 
 def stop_server(proc: subprocess.Popen[bytes]) -> int:

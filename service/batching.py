@@ -230,10 +230,18 @@ class DynamicBatcher:
 
     async def _run(self, group: list[_Job]) -> None:
         loop = asyncio.get_running_loop()
+
+        def run() -> None:
+            # The answers go to the event loop straight from this thread: the requests resume in the next turn
+            # of the loop, before this task learns that the pass is over.
+            loop.call_soon_threadsafe(self._resolve, group, self._run_group(group))
+
         try:
-            outcomes = await loop.run_in_executor(self._executor, self._run_group, group)
+            await loop.run_in_executor(self._executor, run)
         except Exception as exc:  # the executor itself failed (shut down): fail the jobs, keep the loop
-            outcomes = [exc] * len(group)
+            self._resolve(group, [exc] * len(group))
+
+    def _resolve(self, group: list[_Job], outcomes: list[SceneResults | BaseException]) -> None:
         for job, outcome in zip(group, outcomes, strict=True):
             if job.future.done():
                 continue

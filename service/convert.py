@@ -29,7 +29,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from service.schemas import SceneInput
+from service.schemas import AgentHistory, SceneInput
 from wagdat.data.batch import SceneBatch
 from wagdat.layout import HEADING, SPEED, STATE_DIM, XY, AgentKind
 from wagdat.predictor import PredictorInfo
@@ -37,6 +37,7 @@ from wagdat.predictor import PredictorInfo
 # Below this displacement in one step (metres) the direction of motion is noise: the heading is held instead.
 MIN_DISPLACEMENT = 0.01
 OUTPUT_DECIMALS = 5
+_KIND_CODES = {kind.name.lower(): int(kind) for kind in AgentKind}  # the schema's kind names -> int8 codes
 
 
 @dataclass(frozen=True)
@@ -77,15 +78,7 @@ def scenes_to_batch(
     num_agents = [len(scene.agents) for scene in scenes]
     a_total = len(agents)
 
-    points = np.zeros((a_total, window, 3), dtype=np.float64)  # [A, T_h+1, (x, y, heading)]
-    valid = np.zeros((a_total, window), dtype=bool)  # [A, T_h+1]
-    has_heading = np.zeros(a_total, dtype=bool)  # [A]
-    for a, agent in enumerate(agents):
-        recent = np.asarray(agent.history[-window:], dtype=np.float64)  # [k, 2 or 3]
-        k, arity = recent.shape
-        points[a, window - k :, :arity] = recent
-        valid[a, window - k :] = True
-        has_heading[a] = arity == 3
+    points, valid, has_heading = _recent_points(agents, window)
 
     xy = points[..., XY]  # [A, T_h+1, 2]
     step = xy[:, 1:] - xy[:, :-1]  # [A, T_h, 2]: displacement into step j+1
@@ -128,16 +121,13 @@ def scenes_to_batch(
     history_mask[scene_of, slot_of] = state_mask
     agent_mask = np.zeros((b, n), dtype=bool)  # [B, N]
     agent_mask[scene_of, slot_of] = True
-    length = np.full((b, n), np.nan, dtype=np.float32)  # [B, N] metres, NaN unknown
-    width = np.full((b, n), np.nan, dtype=np.float32)
+    nan = math.nan
+    length = np.full((b, n), nan, dtype=np.float32)  # [B, N] metres, NaN unknown
+    length[scene_of, slot_of] = [nan if agent.length is None else agent.length for agent in agents]
+    width = np.full((b, n), nan, dtype=np.float32)
+    width[scene_of, slot_of] = [nan if agent.width is None else agent.width for agent in agents]
     kind = np.zeros((b, n), dtype=np.int8)  # [B, N] AgentKind codes (padding: vehicle, masked anyway)
-    for a, agent in enumerate(agents):
-        s, i = scene_of[a], slot_of[a]
-        if agent.length is not None:
-            length[s, i] = agent.length
-        if agent.width is not None:
-            width[s, i] = agent.width
-        kind[s, i] = AgentKind.from_name(agent.kind)
+    kind[scene_of, slot_of] = [_KIND_CODES[agent.kind] for agent in agents]
 
     batch = SceneBatch(
         history=torch.from_numpy(history),
@@ -158,6 +148,30 @@ def scenes_to_batch(
     return ConvertedScenes(batch=batch, num_agents=num_agents, context_used=context_used)
 
 
+def _recent_points(agents: Sequence[AgentHistory], window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The last ``window`` points of every agent, right-aligned: ``[A, window, 3]`` (x, y, heading; heading 0
+    for ``[x, y]`` points), which of them exist ``[A, window]``, and whether the agent gave headings ``[A]``."""
+    a_total = len(agents)
+    recent = [agent.history[-window:] for agent in agents]
+    k, arity = len(recent[0]), len(recent[0][0])
+    if all(len(r) == k and len(r[0]) == arity for r in recent):  # the common case: one array, no loop
+        points = np.zeros((a_total, window, 3), dtype=np.float64)  # [A, T_h+1, (x, y, heading)]
+        points[:, window - k :, :arity] = np.asarray(recent, dtype=np.float64)
+        valid = np.zeros((a_total, window), dtype=bool)  # [A, T_h+1]
+        valid[:, window - k :] = True
+        return points, valid, np.full(a_total, arity == 3)
+    points = np.zeros((a_total, window, 3), dtype=np.float64)
+    valid = np.zeros((a_total, window), dtype=bool)
+    has_heading = np.zeros(a_total, dtype=bool)  # [A]
+    for a, points_a in enumerate(recent):
+        one = np.asarray(points_a, dtype=np.float64)  # [k, 2 or 3]
+        k, arity = one.shape
+        points[a, window - k :, :arity] = one
+        valid[a, window - k :] = True
+        has_heading[a] = arity == 3
+    return points, valid, has_heading
+
+
 def samples_to_scenes(
     samples: Tensor, scenes: Sequence[SceneInput], converted: ConvertedScenes
 ) -> list[dict[str, Any]] | None:
@@ -170,11 +184,13 @@ def samples_to_scenes(
     b = len(scenes)
     if samples.dim() != 5 or samples.shape[0] != b or samples.shape[-1] != 3:
         raise ValueError(f"predictor returned samples of shape {tuple(samples.shape)}, expected [{b}, N, K, T_f, 3]")
-    agent_mask = converted.batch.agent_mask
-    real = samples[agent_mask]  # [A, K, T_f, 3]
-    if not bool(torch.isfinite(real).all()):
+    # In numpy: a third of the time of the same steps in torch on this small array (0.11 against 0.27 ms after a
+    # forward pass, the 32-vehicle benchmark request).
+    real = samples.detach().cpu().numpy()[converted.batch.agent_mask.numpy()]  # [A, K, T_f, 3], a copy
+    rounded = real.astype(np.float64)  # C-contiguous
+    if not np.isfinite(rounded).all():
         return None
-    rounded = np.round(real.cpu().numpy().astype(np.float64), OUTPUT_DECIMALS)  # [A, K, T_f, 3], C-contiguous
+    np.round(rounded, OUTPUT_DECIMALS, out=rounded)
     out: list[dict[str, Any]] = []
     offset = 0
     for scene, count, used in zip(scenes, converted.num_agents, converted.context_used, strict=True):

@@ -78,6 +78,20 @@ def test_service_latency(tmp_path: Path) -> None:
     assert row["only_200_503"] is True and row["exit_code"] == 0
 
 
+def test_service_ab(tmp_path: Path) -> None:
+    # HEAD against this checkout, each behind its own server, on an untrained model (an empty --model-dir).
+    worktrees = ["git", "-C", str(ROOT), "worktree", "list", "--porcelain"]
+    before = subprocess.run(worktrees, capture_output=True, text=True, check=True).stdout
+    out = _run("service_ab.py", "--ref", "HEAD", "--model-dir", str(tmp_path), "--requests", "3")
+    rows = [line for line in out.splitlines() if line.startswith(("| A: HEAD |", "| B: "))]
+    assert len(rows) == 2
+    for row in rows:
+        p50, own, excess, ratio = (float(cell) for cell in row.strip("|").split("|")[1:])
+        assert p50 > 0 and 0 < own < p50 and ratio == pytest.approx(p50 / (p50 - excess), rel=0.01)
+    assert "B - A, median of the paired per-round differences:" in out
+    assert subprocess.run(worktrees, capture_output=True, text=True, check=True).stdout == before  # removed again
+
+
 def _shipped_figures() -> ModuleType:
     spec = importlib.util.spec_from_file_location("shipped_figures", ROOT / "benchmarks" / "shipped_figures.py")
     assert spec is not None and spec.loader is not None

@@ -100,3 +100,22 @@ def test_unknown_network_means_no_context() -> None:
     )
     conv = scenes_to_batch([s], INFO, context_maps={"roundabout": object()}, patch_spec=object())
     assert conv.context_used == [False] and conv.batch.context_history is None
+
+
+def test_mixed_lengths_and_arities_match_each_agent_alone() -> None:
+    # One batch of agents whose histories differ in length and arity (the per-agent path) against the same
+    # agents one by one (the one-array path): the same rows, masks and attributes.
+    agents = [
+        {"agent_id": "a", "kind": "vehicle", "length": 4.5, "history": [[0, 0], [1, 0.5]]},
+        {"agent_id": "b", "kind": "pedestrian", "history": [[0, 0, 0.1], [0.5, 0, 0.2], [1, 0.1, 0.3], [2, 0, 4.0]]},
+        {"agent_id": "c", "kind": "cyclist", "width": 0.7, "history": [[5, 5], [5, 6], [5.5, 7]]},
+    ]
+    together = scenes_to_batch([scene(*agents)], INFO).batch
+    for i, agent in enumerate(agents):
+        alone = scenes_to_batch([scene(agent)], INFO).batch
+        assert torch.equal(together.history[0, i], alone.history[0, 0])
+        assert torch.equal(together.history_mask[0, i], alone.history_mask[0, 0])
+        assert together.kind[0, i] == alone.kind[0, 0]
+        for attr in ("length", "width"):
+            a, b = getattr(together, attr)[0, i].item(), getattr(alone, attr)[0, 0].item()
+            assert (math.isnan(a) and math.isnan(b)) or a == b

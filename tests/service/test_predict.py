@@ -13,7 +13,9 @@ import torch
 from hypothesis import HealthCheck, given
 from hypothesis import settings as hsettings
 from hypothesis import strategies as st
+from pydantic import ValidationError
 
+from service.schemas import PredictRequest
 from service.settings import Settings
 from tests.service.conftest import FakeCVM, agent, body, client_for, make_registry
 
@@ -343,3 +345,66 @@ def test_generated_bodies_never_give_a_server_error(settings: Settings, payload:
             assert out["detail"] and all(isinstance(i["loc"], list) and i["msg"] for i in out["detail"])
 
     anyio.run(run)
+
+
+@st.composite
+def near_valid_bodies(draw: st.DrawFn) -> dict[str, Any]:
+    """A valid /predict body, then with probability 1/2 one field spoiled (the errors FastAPI names must agree)."""
+    finite = st.floats(-1e4, 1e4, width=32) | st.integers(-(10**4), 10**4)
+    scenes = []
+    for i in range(draw(st.integers(1, 2))):
+        agents = []
+        for j in range(draw(st.integers(1, 3))):
+            arity = draw(st.sampled_from([2, 3]))
+            points = draw(st.lists(st.lists(finite, min_size=arity, max_size=arity), min_size=2, max_size=5))
+            agent: dict[str, Any] = {"agent_id": f"a{j}", "kind": draw(st.sampled_from(["vehicle", "pedestrian"]))}
+            agent |= draw(st.fixed_dictionaries({}, optional={"length": st.floats(0.5, 20), "width": st.none()}))
+            agents.append({**agent, "history": points})
+        scenes.append({"scene_id": f"s{i}", "agents": agents} | draw(st.sampled_from([{}, {"network": "roundabout"}])))
+    payload: dict[str, Any] = {"scenes": scenes} | draw(
+        st.fixed_dictionaries(
+            {},
+            optional={
+                "num_samples": st.integers(1, 100),
+                "seed": st.integers(0, 2**32),
+                "samples_encoding": st.sampled_from(["list", "base64"]),
+                "mode": st.sampled_from(["sample", "mean"]),
+            },
+        )
+    )
+    if draw(st.booleans()):
+        spoiled = payload["scenes"][0]["agents"][0]
+        key, value = draw(
+            st.sampled_from(
+                [
+                    ("history", [[0.0, 0.0], [1.0, 0.0, 0.0]]),
+                    ("history", [[0.0, 0.0]]),
+                    ("kind", "tram"),
+                    ("length", 1e9),
+                    ("agent_id", ""),
+                    ("width", "1.8"),
+                    ("extra", 1),
+                ]
+            )
+        )
+        spoiled[key] = value
+    return payload
+
+
+@hsettings(max_examples=300, deadline=None)
+@given(payload=near_valid_bodies() | bodies)
+def test_one_pass_json_validation_agrees_with_fastapis(payload: Any) -> None:
+    # The /predict route validates a JSON body with PredictRequest.model_validate_json and hands anything it
+    # rejects to FastAPI (json.loads, then validation): the two must accept the same bodies, as the same request.
+    raw = json.dumps(payload).encode()
+    try:
+        two_pass: PredictRequest | None = PredictRequest.model_validate(json.loads(raw))
+    except ValidationError:
+        two_pass = None
+    try:
+        one_pass: PredictRequest | None = PredictRequest.model_validate_json(raw)
+    except ValidationError:
+        one_pass = None
+    assert (one_pass is None) == (two_pass is None)
+    if one_pass is not None and two_pass is not None:
+        assert one_pass == two_pass and one_pass.model_fields_set == two_pass.model_fields_set
