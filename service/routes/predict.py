@@ -13,7 +13,7 @@ from pydantic import ValidationError
 
 from service.batching import BatcherClosed, QueueFull
 from service.convert import encode_base64
-from service.deps import StateDep
+from service.deps import StateDep, get_state
 from service.errors import ApiError
 from service.pool import InferenceProcessDied
 from service.registry import NonFinitePrediction
@@ -42,7 +42,7 @@ class PredictRoute(APIRoute):
                     body = PredictRequest.model_validate_json(await request.body())
                 except ValidationError:
                     return await fastapi_handler(request)  # the body is read once: Starlette keeps it
-                return await predict(body, request.app.state.service)
+                return await predict(body, await get_state(request))
             return await fastapi_handler(request)
 
         return handler
