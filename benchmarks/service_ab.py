@@ -9,10 +9,10 @@ changes to the request's path move it. This one starts two servers: version A (`
 out into a temporary worktree, or ``--tree-a DIR``: a folder holding ``service/`` and ``wagdat/``) and version B
 (``--tree``, default this checkout), both on the same checkpoints (without one in ``--model-dir``: an untrained
 model of the default config, as ``service_latency.py`` serves). Every round sends the 32-vehicle K = 20 request
-of ``service_latency.py`` to A and to B (the order swapped each round), then runs one in-process forward pass, so
-the three see the same host. It prints, per version, the HTTP p50, the service's own time (``Server-Timing``), the
-p50's excess over the forward pass's median and the ratio, and the median of the paired per-round differences
-B - A (negative: B is faster).
+of ``service_latency.py`` to A and to B (the order swapped each round), then runs one in-process forward pass (with
+this checkout's code), so the three see the same host. It prints, per version, the HTTP p50, the service's own
+time (``Server-Timing``), the p50's excess over the forward pass's median and the ratio, and the median of the
+paired per-round differences B - A (negative: B is faster).
 """
 
 from __future__ import annotations
