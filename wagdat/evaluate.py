@@ -275,10 +275,8 @@ def evaluate(
         key = _collate_key(e, settings.no_context)
         if key not in collators:
             collators[key] = make_collator(data.maps, key or DataSettings(), use_context=key is not None)
-    generators = {
-        e.label: [
-            torch.Generator(device=device).manual_seed((settings.seed + r) * 1000 + i) for r in range(settings.seeds)
-        ]
+    generators = {  # on the CPU whatever the device: predictors draw there (wagdat.predictor.Randomness)
+        e.label: [torch.Generator().manual_seed((settings.seed + r) * 1000 + i) for r in range(settings.seeds)]
         for i, e in enumerate(entries)
     }
 
@@ -536,7 +534,7 @@ def _plot_scenes(
     batches = {key: collate(items).to(device) for key, collate in collators.items()}
     for e in entries:
         batch = batches[_collate_key(e, settings.no_context)]
-        gen = torch.Generator(device=device).manual_seed(settings.seed)
+        gen = torch.Generator().manual_seed(settings.seed)  # on the CPU whatever the device (Randomness)
         with torch.inference_mode():
             samples = e.predictor.predict(
                 batch.without_future(), settings.k, horizon_steps=e.horizon_steps, generator=gen

@@ -606,8 +606,8 @@ class SocialWaGDAT(nn.Module):
             sobol = self.config.latent.sample_noise in ("sobol", "quantile", "lattice")
             single = generator if isinstance(generator, torch.Generator) else None  # when per_scene is None
             if per_scene is None and not sobol:
-                noise = torch.randn(m, draws, zdim, generator=single, device=mean.device, dtype=mean.dtype)
-            elif per_scene is None:  # a generator lives on the CPU
+                noise = torch.randn(m, draws, zdim, generator=single, dtype=mean.dtype).to(mean.device)
+            elif per_scene is None:  # generators live on the CPU (wagdat.predictor.Randomness)
                 noise = sobol_normals((m, draws, zdim), single, mean.dtype).to(mean.device)
             else:  # [M, S, Z]: the agents are scene-major, as agent_mask orders them
                 draw = sobol_normals if sobol else torch_normals

@@ -21,7 +21,9 @@ SampleMode = Literal["sample", "mean"]
 # Where a predictor's random draws come from: one generator for the batch (``None``: torch's global one), or one
 # per scene of the batch (``None`` entries: the global one). With one per scene, each scene's draws come from its
 # own generator in its own shape, so a scene's samples do not depend on the other scenes batched with it: the
-# service merges seeded requests into one forward pass that way.
+# service merges seeded requests into one forward pass that way. Generators live on the CPU whatever the model's
+# device: every predictor draws its noise there and moves it (wagdat.qmc's scrambled draws, the baselines' noise),
+# so a seed draws the same noise on any device; a generator on a GPU would fail them.
 Randomness = torch.Generator | Sequence[torch.Generator | None] | None
 
 
@@ -125,7 +127,7 @@ class Predictor(Protocol):
             batch: the observed scenes (``future`` is ignored).
             num_samples: K.
             horizon_steps: steps to predict (default and maximum: ``info.horizon_steps``).
-            generator: the source of randomness, for reproducible samples: one generator, or one per scene
+            generator: the source of randomness, for reproducible samples: one CPU generator, or one per scene
                 (``Randomness``: each scene's samples then do not depend on the rest of the batch, up to float
                 rounding).
             mode: ``"sample"`` draws K samples; ``"mean"`` gives the model's one deterministic prediction (for

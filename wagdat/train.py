@@ -613,7 +613,7 @@ def validate(
     """minADE_K / minFDE_K, and ADE_1 / FDE_1 of the single deterministic prediction (``mode="mean"``),
     in metres, of ``model`` over ``batches`` (all ranks' shards summed)."""
     model.eval()
-    generator = torch.Generator(device=device).manual_seed(seed + 7919 * dist.rank)
+    generator = torch.Generator().manual_seed(seed + 7919 * dist.rank)  # on the CPU, as predictors draw (Randomness)
     sums = torch.zeros(5, dtype=torch.float64)
     with torch.inference_mode():
         for batch in batches:
