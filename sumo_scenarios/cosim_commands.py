@@ -7,7 +7,6 @@ from pathlib import Path
 
 import typer
 
-from sumo_scenarios.cosim import HORIZONS_S, CosimConfig, NetworkSource, parse_seeds
 from wagdat.errors import UserError
 
 
@@ -54,7 +53,9 @@ def cosim(
 
     Writes results.json, table.md (minADE/minFDE per horizon and model), errors.png and snapshot PNGs to --out.
     """
-    from sumo_scenarios.cosim import run_cosim
+    # Imported here, as in the other command modules: every command would otherwise pay for torch, httpx and orjson
+    # at start-up (1.3 s of `wagdat --help`), and need them installed.
+    from sumo_scenarios.cosim import HORIZONS_S, CosimConfig, NetworkSource, parse_seeds, run_cosim
     from sumo_scenarios.cosim_report import write_report
 
     logging.getLogger("httpx").setLevel(logging.WARNING)  # one INFO line per request otherwise
