@@ -18,10 +18,8 @@ paired per-round differences B - A (negative: B is faster).
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -31,30 +29,12 @@ import httpx
 from service_latency import (
     REPO,
     ensure_model_dir,
-    free_port,
     in_process_forward,
     scene_request,
     server_ms,
+    start_server,
     stop_server,
-    wait_ready,
 )
-
-
-def start_tree_server(tree: Path, model_dir: Path, threads: int, log: Path) -> tuple[subprocess.Popen[bytes], str]:
-    """``wagdat serve`` importing ``service`` and ``wagdat`` from ``tree`` (its folder first on ``PYTHONPATH``)."""
-    port = free_port()
-    env = {
-        **os.environ,
-        "PYTHONPATH": os.pathsep.join(filter(None, [str(tree), os.environ.get("PYTHONPATH")])),
-        "WAGDAT_BATCHING": "true",
-        "WAGDAT_TORCH_THREADS": str(threads),
-    }
-    cmd = [sys.executable, "-m", "wagdat.cli", "serve", "--port", str(port), "--model-dir", str(model_dir)]
-    with log.open("wb") as fh:  # cwd: the tree, so that its own packages are the ones found
-        proc = subprocess.Popen(
-            [*cmd, "--log-level", "warning"], stdout=fh, stderr=subprocess.STDOUT, env=env, cwd=tree
-        )
-    return proc, wait_ready(proc, f"http://127.0.0.1:{port}", log, f"the server of {tree}")
 
 
 def served_version(url: str, model: str) -> str:
@@ -124,7 +104,8 @@ def main() -> None:
         try:
             urls = {}
             for name, tree in trees.items():
-                proc, urls[name] = start_tree_server(tree, model_dir.resolve(), args.threads, tmp / f"{name}.log")
+                log = tmp / f"{name}.log"
+                proc, urls[name] = start_server(model_dir.resolve(), True, args.threads, log, max_queue=8, tree=tree)
                 procs.append(proc)
             versions = {served_version(url, args.model) for url in urls.values()}
             payload = scene_request(args.model)

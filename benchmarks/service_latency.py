@@ -73,11 +73,14 @@ def free_port() -> int:
 
 
 def start_server(
-    model_dir: Path, batching: bool, threads: int, log: Path, max_queue: int
+    model_dir: Path, batching: bool, threads: int, log: Path, max_queue: int, tree: Path | None = None
 ) -> tuple[subprocess.Popen[bytes], str]:
+    """``wagdat serve`` on a free loopback port, once ready; with ``tree``, importing ``service`` and ``wagdat``
+    from that folder (first on ``PYTHONPATH``, and the working directory) instead of this checkout."""
     port = free_port()
     env = {
         **os.environ,
+        **({"PYTHONPATH": os.pathsep.join(filter(None, [str(tree), os.environ.get("PYTHONPATH")]))} if tree else {}),
         "WAGDAT_BATCHING": "true" if batching else "false",
         "WAGDAT_TORCH_THREADS": str(threads),
         # A short queue bounds the wait of an accepted request (queue x forward pass); past it: 503.
@@ -87,8 +90,8 @@ def start_server(
     cmd = [sys.executable, "-m", "wagdat.cli", "serve", "--port", str(port), "--model-dir", str(model_dir)]
     cmd += ["--log-level", "warning"]
     with log.open("wb") as fh:
-        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env)
-    return proc, wait_ready(proc, f"http://127.0.0.1:{port}", log)
+        proc = subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT, env=env, cwd=tree)
+    return proc, wait_ready(proc, f"http://127.0.0.1:{port}", log, f"the server of {tree}" if tree else "server")
 
 
 def wait_ready(proc: subprocess.Popen[bytes], url: str, log: Path, what: str = "server") -> str:

@@ -51,6 +51,7 @@ def __getattr__(name: str) -> Any:
     return value
 
 
+# Literal (not derived from _WHERE) so that static tools read it; tests/wagdat/data/test_package.py keeps the two equal.
 __all__ = [
     "Collator",
     "ContextMap",
