@@ -149,6 +149,8 @@ class CosimConfig:
         retries: retries after a failed request (transport error, 502/503/504) before the period is missed.
         backoff_s: first back-off, seconds; doubles with each retry.
         api_token: bearer token when the service requires one.
+        wait_ready_s: wait up to this many seconds for the service's ``/readyz`` to answer 200 before the run (a
+            client started beside the service, as in ``docker/compose.yaml``); 0: check once and fail at once.
         pipeline: requests on the wire at once, sent by worker threads while SUMO simulates on (0: send each one
             and wait for it in the loop); up to ``max(2, pipeline)`` periods per model are in flight. The client's
             JSON and scoring overlap the service's forward passes, and with 3 or more two requests wait in the
@@ -180,6 +182,7 @@ class CosimConfig:
     retries: int = 2
     backoff_s: float = 0.2
     api_token: str | None = None
+    wait_ready_s: float = 0.0
     pipeline: int = 3
     sample_select: str | None = None
     progress: bool = True
@@ -209,6 +212,8 @@ class CosimConfig:
             raise UserError(f"--pipeline: must be in 0..8, got {self.pipeline}")
         if self.sample_select is not None and self.sample_select not in SAMPLE_SELECTS:
             raise UserError(f"--sample-select: must be one of {', '.join(SAMPLE_SELECTS)}, got {self.sample_select!r}")
+        if not 0 <= self.wait_ready_s <= 3600:
+            raise UserError(f"--wait-ready: must be in 0..3600 seconds, got {self.wait_ready_s}")
         if self.snapshots < 0 or self.retries < 0 or self.backoff_s < 0:
             raise ValueError("snapshots, retries and backoff_s must be >= 0")
         if self.connect_timeout_s <= 0 or self.read_timeout_s <= 0:
@@ -503,6 +508,16 @@ class ServiceClient:
         except httpx.TransportError:
             return False
 
+    def wait_ready(self, timeout_s: float, poll_s: float = 0.5) -> bool:
+        """Poll ``GET /readyz`` until it answers 200 (``True``) or ``timeout_s`` has passed (``False``)."""
+        deadline = time.monotonic() + timeout_s
+        while not self.ready():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            time.sleep(min(poll_s, left))
+        return True
+
     def round_trip_s(self, tries: int = 5) -> float:
         """Median wall time of a ``GET /readyz``: the transport cost to subtract when no process-time header."""
         times = []
@@ -541,8 +556,11 @@ class ServiceClient:
 def connect(config: CosimConfig) -> tuple[ServiceClient, dict[str, ModelSpec]]:
     """Open a client and check the service: reachable, and serving every model of ``config.models``.
 
+    With ``config.wait_ready_s`` it first waits that long for ``/readyz`` to turn 200.
+
     Raises:
-        UserError: unreachable (one line, within a few seconds), or a model it does not serve.
+        UserError: unreachable (one line, within a few seconds, or once the wait is over), not ready within the
+            wait, or a model it does not serve.
     """
     client = ServiceClient(
         config.service_url,
@@ -552,6 +570,12 @@ def connect(config: CosimConfig) -> tuple[ServiceClient, dict[str, ModelSpec]]:
         backoff_s=config.backoff_s,
         api_token=config.api_token,
     )
+    if config.wait_ready_s > 0 and not client.wait_ready(config.wait_ready_s):
+        client.close()
+        raise UserError(
+            f"--wait-ready: the service at {config.service_url} was not ready within {config.wait_ready_s:g} s "
+            "(GET /readyz never answered 200)"
+        )
     try:
         served = client.models(retries=1)
     except ServiceUnavailable as exc:

@@ -38,6 +38,9 @@ def cosim(
     retries: int = typer.Option(2, "--retries", help="retries of a failed request before the period is missed"),
     timeout: float = typer.Option(30.0, "--timeout", help="read timeout of a request, seconds"),
     api_token: str | None = typer.Option(None, "--api-token", envvar="WAGDAT_API_TOKEN", help="bearer token"),
+    wait_ready: float = typer.Option(
+        0.0, "--wait-ready", help="seconds to wait for the service's /readyz to turn 200 (0: fail at once)"
+    ),
     pipeline: int = typer.Option(
         3, "--pipeline", help="requests on the wire at once while SUMO simulates on (0: send and wait)"
     ),
@@ -74,6 +77,7 @@ def cosim(
         retries=retries,
         read_timeout_s=timeout,
         api_token=api_token,
+        wait_ready_s=wait_ready,
         pipeline=pipeline,
         sample_select=sample_select,
         progress=progress,

@@ -383,6 +383,27 @@ def test_client_gives_up_and_rejects() -> None:
     assert len(seen) == 1  # a 4xx is not retried
 
 
+def test_client_waits_for_readiness() -> None:
+    answers = iter([httpx.ConnectError("refused"), 503, 503, 200])
+
+    def handler(request: httpx.Request) -> httpx.Response:
+        assert request.url.path == "/readyz"
+        a = next(answers)
+        if isinstance(a, Exception):
+            raise httpx.ConnectError("refused", request=request)
+        return httpx.Response(a)
+
+    with ServiceClient("http://svc", transport=httpx.MockTransport(handler)) as c:
+        assert c.wait_ready(10.0, poll_s=0.01)
+    assert next(answers, None) is None  # it stopped at the first 200
+
+    never = httpx.MockTransport(lambda request: httpx.Response(503))
+    with ServiceClient("http://svc", transport=never) as c:
+        t0 = time.monotonic()
+        assert not c.wait_ready(0.2, poll_s=0.05)
+        assert 0.2 <= time.monotonic() - t0 < 2
+
+
 # --- end to end against a real service ----------------------------------------------------------------------
 
 
@@ -518,6 +539,43 @@ def test_unreachable_service_fails_fast_with_one_line() -> None:
     with pytest.raises(UserError, match="unreachable"):
         run_cosim(_config(f"http://127.0.0.1:{port}"))
     assert time.monotonic() - t0 < 5
+
+
+@pytest.mark.integration
+def test_wait_ready_gives_up_with_one_line() -> None:
+    port = free_port()  # nothing listens there
+    t0 = time.monotonic()
+    with pytest.raises(UserError, match=r"--wait-ready: .* not ready within 1 s"):
+        run_cosim(_config(f"http://127.0.0.1:{port}", wait_ready_s=1.0))
+    assert 1.0 <= time.monotonic() - t0 < 5
+
+
+@pytest.mark.sumo
+@pytest.mark.integration
+def test_cosim_started_before_the_service_waits_for_it(tmp_path: Path) -> None:
+    """As in docker/compose.yaml where the engine cannot hold the client back: the client comes up first."""
+    port = free_port()
+    outcome: dict[str, object] = {}
+
+    def client() -> None:
+        try:
+            url = f"http://127.0.0.1:{port}"
+            outcome["result"] = run_cosim(
+                _config(url, models=("cvm",), duration_s=10.0, warmup_s=10.0, wait_ready_s=120.0)
+            )
+        except Exception as exc:  # reported by the assertion below
+            outcome["error"] = exc
+
+    thread = threading.Thread(target=client)
+    thread.start()
+    time.sleep(1.0)  # the client is polling a port where nothing listens yet
+    (tmp_path / "models").mkdir()
+    with serve(tmp_path / "models", tmp_path / "service.log", port=port):
+        thread.join(120)
+    assert not thread.is_alive()
+    assert "error" not in outcome, outcome.get("error")
+    res = write_report(outcome["result"], tmp_path / "out")
+    assert res["per_model"]["cvm"]["counts"]["scored"] > 0
 
 
 @pytest.mark.integration
