@@ -42,6 +42,7 @@ from service_latency import free_port, scene_request, start_server, stop_server
 REPO = Path(__file__).resolve().parents[1]
 IMAGE_UID = "10001"
 SAME_SAMPLES_M = 1e-3
+COMPOSE_TIMEOUT_S = 900
 
 
 class Checks:
@@ -58,6 +59,12 @@ class Checks:
 
 def engine_run(engine: str, *args: str, timeout: float = 600, check: bool = True) -> subprocess.CompletedProcess:
     return subprocess.run([engine, *args], capture_output=True, text=True, timeout=timeout, check=check)
+
+
+def logs(engine: str, container: str) -> str:
+    """The tail of a container's output (its stdout and stderr)."""
+    r = engine_run(engine, "logs", container, check=False)
+    return (r.stdout + r.stderr)[-3000:]
 
 
 def healthy(engine: str, name: str, timeout_s: float) -> tuple[bool, str]:
@@ -92,12 +99,23 @@ def p50_ms(client: httpx.Client, urls: list[str], payload: dict[str, Any], round
 
 
 def check_compose(engine: str, compose: list[str], checks: Checks, tmp: Path) -> None:
-    """Bring docker/compose.yaml up (no build), wait for the co-simulation client to finish, read its report."""
+    """Bring docker/compose.yaml up (no build: its image ``wagdat:latest``), wait for the co-simulation client to
+    finish (at most ``COMPOSE_TIMEOUT_S``), read its report; the project is taken down before and after."""
     base = [*compose, "-f", str(REPO / "docker" / "compose.yaml")]
+    subprocess.run([*base, "down", "-v", "-t", "40"], capture_output=True, text=True)  # what a past run left
     t0 = time.monotonic()
-    up = subprocess.run([*base, "up", "--no-build", "--abort-on-container-exit"], capture_output=True, text=True)
-    took = time.monotonic() - t0
     try:
+        try:
+            up = subprocess.run(
+                [*base, "up", "--no-build", "--abort-on-container-exit"],
+                capture_output=True,
+                text=True,
+                timeout=COMPOSE_TIMEOUT_S,
+            )
+        except subprocess.TimeoutExpired:
+            checks(False, "compose: up", f"still running after {COMPOSE_TIMEOUT_S} s")
+            return
+        took = time.monotonic() - t0
         ids = engine_run(
             engine,
             "ps",
@@ -113,7 +131,7 @@ def check_compose(engine: str, compose: list[str], checks: Checks, tmp: Path) ->
             return
         code = engine_run(engine, "inspect", "--format", "{{.State.ExitCode}}", ids[0]).stdout.strip()
         if not checks(code == "0", "compose: the co-simulation client exited 0", f"code {code}, {took:.0f} s up"):
-            print(engine_run(engine, "logs", ids[0], check=False).stderr[-3000:])
+            print(logs(engine, ids[0]))
             return
         engine_run(engine, "cp", f"{ids[0]}:/out/results.json", str(tmp / "results.json"))
         res = json.loads((tmp / "results.json").read_text())
@@ -195,7 +213,7 @@ def check_container(engine: str, image: str, model_dir: Path, requests: int, che
         try:
             ready_s = wait_ready_s(client, url, t0)
             if not checks(ready_s < math.inf, "ready", f"/readyz 200 {ready_s:.1f} s after run"):
-                print(engine_run(engine, "logs", name, check=False).stderr[-3000:])
+                print(logs(engine, name))
                 return
             ok, status = healthy(engine, name, 60)
             checks(ok, "the image's health check", status)

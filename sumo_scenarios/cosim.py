@@ -501,17 +501,18 @@ class ServiceClient:
         """``GET /v1/models`` parsed into ``ModelSpec`` by name."""
         return parse_models(self.get_json("/v1/models", retries))
 
-    def ready(self) -> bool:
-        """Whether ``GET /readyz`` answers 200 right now (one try)."""
+    def ready(self, timeout_s: float | None = None) -> bool:
+        """Whether ``GET /readyz`` answers 200 right now (one try; ``timeout_s``: instead of the client's timeouts)."""
         try:
-            return self._http.get("/readyz").status_code == 200
+            return self._http.get("/readyz", timeout=timeout_s or self._http.timeout).status_code == 200
         except httpx.TransportError:
             return False
 
     def wait_ready(self, timeout_s: float, poll_s: float = 0.5) -> bool:
-        """Poll ``GET /readyz`` until it answers 200 (``True``) or ``timeout_s`` has passed (``False``)."""
+        """Poll ``GET /readyz`` until it answers 200 (``True``) or ``timeout_s`` has passed (``False``); a service
+        that accepts the connection but does not answer is not waited for past the deadline."""
         deadline = time.monotonic() + timeout_s
-        while not self.ready():
+        while not self.ready(max(0.05, deadline - time.monotonic())):
             left = deadline - time.monotonic()
             if left <= 0:
                 return False

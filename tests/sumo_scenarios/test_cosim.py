@@ -13,6 +13,7 @@ import math
 import os
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -402,6 +403,17 @@ def test_client_waits_for_readiness() -> None:
         t0 = time.monotonic()
         assert not c.wait_ready(0.2, poll_s=0.05)
         assert 0.2 <= time.monotonic() - t0 < 2
+
+
+def test_wait_ready_keeps_its_deadline_on_a_service_that_never_answers() -> None:
+    with socket.socket() as listener:  # accepts connections (the backlog), never answers
+        listener.bind(("127.0.0.1", 0))
+        listener.listen(8)
+        url = f"http://127.0.0.1:{listener.getsockname()[1]}"
+        with ServiceClient(url, read_timeout_s=30.0) as c:
+            t0 = time.monotonic()
+            assert not c.wait_ready(0.5)
+            assert time.monotonic() - t0 < 2  # not the 30-s read timeout
 
 
 # --- end to end against a real service ----------------------------------------------------------------------
