@@ -1,4 +1,5 @@
-"""The co-simulation client: buffers, scoring and the HTTP client by hand; end to end against a real service.
+"""The co-simulation: buffers and scoring by hand; end to end against a real service (its HTTP client:
+``tests/wagdat/test_client.py``).
 
 The end-to-end tests start ``wagdat serve`` as a subprocess on a free loopback port with an empty model folder
 (the builtin ``cvm`` and ``lr`` are always served) and run short co-simulations of the roundabout.
@@ -6,14 +7,11 @@ The end-to-end tests start ``wagdat serve`` as a subprocess on a free loopback p
 
 from __future__ import annotations
 
-import base64
-import binascii
 import json
 import math
 import os
 import shutil
 import signal
-import socket
 import subprocess
 import sys
 import threading
@@ -29,25 +27,19 @@ from sumo_scenarios.cosim import (
     CosimConfig,
     HorizonSums,
     ModelScores,
-    ModelSpec,
     NetworkSource,
-    ServiceClient,
-    ServiceRejected,
-    ServiceUnavailable,
     StateRing,
     VehicleSlots,
-    parse_models,
     parse_seeds,
     predict_payload,
     run_cosim,
-    scene_samples,
     score_predictions,
-    server_time_s,
     steps_of,
     used_selection,
 )
 from sumo_scenarios.cosim_report import format_table, write_report
 from sumo_scenarios.demo import choose_models, free_port, serve
+from wagdat.client import ModelSpec, ServiceClient
 from wagdat.errors import UserError
 from wagdat.metrics import miss_rate
 
@@ -98,29 +90,6 @@ def test_config_validation() -> None:
     assert "api_token" not in CosimConfig(source=src, api_token="s3cret").settings()
     with pytest.raises(UserError, match="--sample-select"):
         CosimConfig(source=src, sample_select="nms")
-
-
-def test_parse_models_reads_limits_per_model() -> None:
-    body = {
-        "default_model": "cvm",
-        "models": [
-            {
-                "name": "cvm",
-                "version": "builtin",
-                "kind": "vehicle",
-                "dt": 0.5,
-                "history_steps": 4,
-                "horizon_steps": 10,
-                "limits": {"max_scenes": 8, "max_agents_per_scene": 16, "max_samples": 50},
-            }
-        ],
-    }
-    spec = parse_models(body)["cvm"]
-    assert (spec.dt, spec.history_steps, spec.horizon_steps) == (0.5, 4, 10)
-    assert (spec.max_scenes, spec.max_agents, spec.max_samples) == (8, 16, 50)
-    assert spec.sample_select is None
-    body["models"].append({**body["models"][0], "name": "wagdat", "sample_select": "kmeans"})
-    assert parse_models(body)["wagdat"].sample_select == "kmeans"
 
 
 def test_the_sample_selection_is_asked_only_of_models_that_offer_it() -> None:
@@ -340,82 +309,6 @@ def test_model_scores_merge_and_round_trip() -> None:
     assert a.full["1.0"].means()["min_ade"] == pytest.approx(0.5)
 
 
-# --- the HTTP client ----------------------------------------------------------------------------------------
-
-
-def test_client_retries_503_then_succeeds() -> None:
-    calls = []
-
-    def handler(request: httpx.Request) -> httpx.Response:
-        calls.append(request)
-        if len(calls) == 1:
-            return httpx.Response(503, headers={"Retry-After": "0"}, json={"detail": "busy"})
-        return httpx.Response(200, json={"scenes": []}, headers={"Server-Timing": "app;dur=4.0"})
-
-    with ServiceClient("http://svc", transport=httpx.MockTransport(handler), retries=2, backoff_s=0.0) as c:
-        body, timing = c.predict({"scenes": []})
-    assert body == {"scenes": []} and timing.tries == 2 and timing.service_s == pytest.approx(0.004)
-
-
-@pytest.mark.parametrize(
-    ("header", "seconds"),
-    [("app;dur=12.5", 0.0125), ("db;dur=3, app;desc=x;dur=7", 0.007), ("app", None), ("app;dur=x", None), (None, None)],
-)
-def test_server_timing_header(header: str | None, seconds: float | None) -> None:
-    assert server_time_s(header) == (pytest.approx(seconds) if seconds is not None else None)
-
-
-def test_client_gives_up_and_rejects() -> None:
-    def down(request: httpx.Request) -> httpx.Response:
-        raise httpx.ConnectError("connection refused", request=request)
-
-    client = ServiceClient("http://svc", transport=httpx.MockTransport(down), retries=2, backoff_s=0.0)
-    with client, pytest.raises(ServiceUnavailable, match="ConnectError"):
-        client.predict({})
-    seen = []
-
-    def bad(request: httpx.Request) -> httpx.Response:
-        seen.append(request)
-        return httpx.Response(422, json={"detail": [{"msg": "bad"}]})
-
-    client = ServiceClient("http://svc", transport=httpx.MockTransport(bad), retries=3, backoff_s=0.0)
-    with client, pytest.raises(ServiceRejected, match="422"):
-        client.predict({})
-    assert len(seen) == 1  # a 4xx is not retried
-
-
-def test_client_waits_for_readiness() -> None:
-    answers = iter([httpx.ConnectError("refused"), 503, 503, 200])
-
-    def handler(request: httpx.Request) -> httpx.Response:
-        assert request.url.path == "/readyz"
-        a = next(answers)
-        if isinstance(a, Exception):
-            raise httpx.ConnectError("refused", request=request)
-        return httpx.Response(a)
-
-    with ServiceClient("http://svc", transport=httpx.MockTransport(handler)) as c:
-        assert c.wait_ready(10.0, poll_s=0.01)
-    assert next(answers, None) is None  # it stopped at the first 200
-
-    never = httpx.MockTransport(lambda request: httpx.Response(503))
-    with ServiceClient("http://svc", transport=never) as c:
-        t0 = time.monotonic()
-        assert not c.wait_ready(0.2, poll_s=0.05)
-        assert 0.2 <= time.monotonic() - t0 < 2
-
-
-def test_wait_ready_keeps_its_deadline_on_a_service_that_never_answers() -> None:
-    with socket.socket() as listener:  # accepts connections (the backlog), never answers
-        listener.bind(("127.0.0.1", 0))
-        listener.listen(8)
-        url = f"http://127.0.0.1:{listener.getsockname()[1]}"
-        with ServiceClient(url, read_timeout_s=30.0) as c:
-            t0 = time.monotonic()
-            assert not c.wait_ready(0.5)
-            assert time.monotonic() - t0 < 2  # not the 30-s read timeout
-
-
 # --- end to end against a real service ----------------------------------------------------------------------
 
 
@@ -628,24 +521,3 @@ def test_user_network_from_net_and_route_files(service: str, tmp_path: Path, mon
     # an unknown network is not sent to the service as if it had a context map for it
     assert sent and all("network" not in scene for p in sent for scene in p["scenes"])
     assert "minADE_3" in r.output
-
-
-def test_scene_samples_reads_base64_and_lists() -> None:
-    arr = np.arange(2 * 3 * 4 * 3, dtype=np.float32).reshape(2, 3, 4, 3) / 7
-    packed = {
-        "scene_id": "t=1.0",
-        "agents": [{"agent_id": "a"}, {"agent_id": "b"}],
-        "samples_base64": base64.b64encode(arr.astype("<f4").tobytes()).decode(),
-    }
-    np.testing.assert_array_equal(scene_samples(packed, ["a", "b"], 3, 4), arr)
-    lists = {
-        "scene_id": "t=1.0",
-        "agents": [{"agent_id": "b", "samples": arr[1].tolist()}, {"agent_id": "a", "samples": arr[0].tolist()}],
-    }
-    np.testing.assert_array_equal(scene_samples(lists, ["a", "b"], 3, 4), arr)  # by id, from an older service
-    with pytest.raises(ValueError, match="out of request order"):
-        scene_samples(packed, ["b", "a"], 3, 4)
-    with pytest.raises(ValueError, match="numbers for samples of shape"):
-        scene_samples(packed, ["a", "b"], 3, 5)
-    with pytest.raises(binascii.Error):
-        scene_samples({**packed, "samples_base64": "not base64!"}, ["a", "b"], 3, 4)
