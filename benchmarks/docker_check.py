@@ -14,7 +14,9 @@ Needs a container engine and the image built from this checkout (README.md, "In 
 6. latency: ``--requests`` rounds of one request to each, alternating: p50 of each (informational);
 7. SIGTERM (``ENGINE stop``) while a large request is being answered: that request still gets its 200, and the
    container exits with code 0;
-8. with ``--compose``: ``docker/compose.yaml`` brought up without a build, the co-simulation client runs the
+8. the image with two inference processes (``WAGDAT_WORKERS=2``): a 64-scene request and two small ones answered,
+   each process running at least one of the passes;
+9. with ``--compose``: ``docker/compose.yaml`` brought up without a build, the co-simulation client runs the
    roundabout against the service over the compose network, and its report (``results.json``) is copied out of
    its volume and read.
 
@@ -226,6 +228,36 @@ def check_container(engine: str, image: str, model_dir: Path, requests: int, che
             stop_server(host)
 
 
+def check_workers(engine: str, image: str, checks: Checks) -> None:
+    """The image with two inference processes (``WAGDAT_WORKERS=2``): a 64-scene request answered, both used."""
+    name = f"wagdat-check-workers-{int(time.time())}"
+    port = free_port()
+    url = f"http://127.0.0.1:{port}"
+    payload = scene_request("wagdat", agents=32, k=20)
+    big = {**payload, "scenes": payload["scenes"] * 64}
+    run = ["run", "-d", "--name", name, "--read-only", "--tmpfs", "/tmp", "-p", f"127.0.0.1:{port}:8000"]
+    engine_run(engine, *run, "-e", "WAGDAT_TORCH_THREADS=1", "-e", "WAGDAT_WORKERS=2", image)
+    try:
+        with httpx.Client(timeout=120, trust_env=False) as client:
+            ready_s = wait_ready_s(client, url, time.monotonic())
+            if not checks(ready_s < math.inf, "two inference processes: ready", f"after {ready_s:.1f} s"):
+                print(logs(engine, name))
+                return
+            codes = [client.post(f"{url}/predict", json=body).status_code for body in (big, payload, payload)]
+            passes = [
+                float(line.rsplit(" ", 1)[1])
+                for line in client.get(f"{url}/metrics").text.splitlines()
+                if line.startswith("wagdat_inference_process_passes_total{")
+            ]
+        checks(
+            codes == [200, 200, 200] and len(passes) == 2 and min(passes) > 0,
+            "two inference processes: a 64-scene request and two more answered, both processes used",
+            f"answers {codes}, passes per process {passes}",
+        )
+    finally:
+        engine_run(engine, "rm", "-f", name, check=False)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--engine", default=shutil.which("docker") and "docker" or "podman", help="docker or podman")
@@ -239,6 +271,7 @@ def main() -> None:
     checks = Checks()
     with tempfile.TemporaryDirectory() as tmp:
         check_container(args.engine, args.image, args.model_dir, args.requests, checks, Path(tmp))
+        check_workers(args.engine, args.image, checks)
         if args.compose:
             check_compose(args.engine, compose.split(), checks, Path(tmp))
     print("all checks passed" if not checks.failed else "some checks FAILED", flush=True)
