@@ -356,9 +356,8 @@ class ServiceClient:
             for scene in scenes:
                 got = answered[scene["scene_id"]]
                 ids = [str(a["agent_id"]) for a in scene["agents"]]
-                out.append(
-                    ScenePrediction(got["scene_id"], bool(got["context_used"]), ids, scene_samples(got, ids, k, t))
-                )
+                samples = scene_samples(got, ids, k, t).copy()  # writable: base64's are a view of the answer's bytes
+                out.append(ScenePrediction(got["scene_id"], bool(got["context_used"]), ids, samples))
             return Prediction(
                 model=str(body["model"]),
                 model_version=str(body["model_version"]),

@@ -185,6 +185,7 @@ def test_predict_scenes_decodes_in_request_order() -> None:
     assert [s.context_used for s in got.scenes] == [False, True]
     assert got.scenes[1].agent_ids == ["p", "q"] and got.scenes[1].samples.shape == (2, 2, 3, 3)
     np.testing.assert_array_equal(got.scenes[1].samples[:, 0, 0, 0], [0.0, 1.0])
+    got.scenes[1].samples[0] = 0.0  # the caller's to change
     assert got.timing.tries == 1 and got.timing.bytes_received > 0
 
 
