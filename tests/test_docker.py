@@ -4,7 +4,8 @@ checked here (the image itself: ``benchmarks/docker_check.py``, README "In a con
 - every ``wagdat`` command in ``docker/compose.yaml`` and the Dockerfile's ``CMD`` parses with the CLI as it is now
   (an option renamed in the code would otherwise break the compose run only);
 - the Dockerfile copies only what exists and what its ignore file lets into the build context;
-- the co-simulation's report goes to a named volume on the folder the image makes for it.
+- the co-simulation's report goes to a named volume on the folder the image makes for it;
+- ``docker/offline_base.sh`` is valid bash.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import json
 import re
 import shlex
+import subprocess
 from pathlib import Path
 from typing import Any
 
@@ -93,3 +95,9 @@ def test_cosim_report_goes_to_a_named_volume_the_image_makes(compose: dict[str, 
     assert any(
         line.startswith("RUN useradd") and "install -d -o wagdat" in line and "/out" in line for line in dockerfile()
     )
+
+
+def test_offline_base_script_is_valid_bash() -> None:
+    """``docker/offline_base.sh`` needs root, debootstrap and an engine to run; its syntax at least is checked."""
+    r = subprocess.run(["bash", "-n", str(DOCKER / "offline_base.sh")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr

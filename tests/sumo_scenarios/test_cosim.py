@@ -90,6 +90,9 @@ def test_config_validation() -> None:
     assert "api_token" not in CosimConfig(source=src, api_token="s3cret").settings()
     with pytest.raises(UserError, match="--sample-select"):
         CosimConfig(source=src, sample_select="nms")
+    for bad in (-1.0, 3601.0):
+        with pytest.raises(UserError, match="--wait-ready: must be in 0..3600"):
+            CosimConfig(source=src, wait_ready_s=bad)
 
 
 def test_the_sample_selection_is_asked_only_of_models_that_offer_it() -> None:
