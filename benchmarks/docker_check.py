@@ -41,10 +41,13 @@ from typing import Any
 import httpx
 from service_latency import free_port, scene_request, start_server, stop_server
 
+from wagdat.client import ServiceClient
+
 REPO = Path(__file__).resolve().parents[1]
 IMAGE_UID = "10001"
 SAME_SAMPLES_M = 1e-3
 COMPOSE_TIMEOUT_S = 900
+READY_TIMEOUT_S = 180
 
 
 class Checks:
@@ -148,16 +151,10 @@ def check_compose(engine: str, compose: list[str], checks: Checks, tmp: Path) ->
         subprocess.run([*base, "down", "-v", "-t", "40"], capture_output=True, text=True)
 
 
-def wait_ready_s(client: httpx.Client, url: str, since: float, timeout_s: float = 180) -> float:
+def ready_after_s(url: str, since: float, timeout_s: float = READY_TIMEOUT_S) -> float:
     """Seconds from ``since`` until ``url``'s ``/readyz`` answers 200; ``inf`` after ``timeout_s``."""
-    while time.monotonic() < since + timeout_s:
-        try:
-            if client.get(f"{url}/readyz").status_code == 200:
-                return time.monotonic() - since
-        except httpx.TransportError:
-            pass
-        time.sleep(0.2)
-    return math.inf
+    with ServiceClient(url, connect_timeout_s=1.0, retries=0) as probe:
+        return time.monotonic() - since if probe.wait_ready(timeout_s, poll_s=0.2) else math.inf
 
 
 def check_serving(client: httpx.Client, url: str, host_url: str, requests: int, checks: Checks) -> None:
@@ -213,7 +210,7 @@ def check_container(engine: str, image: str, model_dir: Path, requests: int, che
         run = ["run", "-d", "--name", name, "--read-only", "--tmpfs", "/tmp", "-p", f"127.0.0.1:{port}:8000"]
         engine_run(engine, *run, "-e", "WAGDAT_TORCH_THREADS=1", image)
         try:
-            ready_s = wait_ready_s(client, url, t0)
+            ready_s = ready_after_s(url, t0)
             if not checks(ready_s < math.inf, "ready", f"/readyz 200 {ready_s:.1f} s after run"):
                 print(logs(engine, name))
                 return
@@ -239,7 +236,7 @@ def check_workers(engine: str, image: str, checks: Checks) -> None:
     engine_run(engine, *run, "-e", "WAGDAT_TORCH_THREADS=1", "-e", "WAGDAT_WORKERS=2", image)
     try:
         with httpx.Client(timeout=120, trust_env=False) as client:
-            ready_s = wait_ready_s(client, url, time.monotonic())
+            ready_s = ready_after_s(url, time.monotonic())
             if not checks(ready_s < math.inf, "two inference processes: ready", f"after {ready_s:.1f} s"):
                 print(logs(engine, name))
                 return
