@@ -178,10 +178,26 @@ def check_serving(client: httpx.Client, url: str, host_url: str, requests: int, 
     print(f"INFO  p50 over {requests} requests: container {inside:.1f} ms, host {outside:.1f} ms", flush=True)
 
 
+def big_request(scenes: int = 64) -> dict[str, Any]:
+    """The 32-vehicle benchmark scene ``scenes`` times in one request (a forward pass of seconds)."""
+    payload = scene_request("wagdat", agents=32, k=20)
+    return {**payload, "scenes": payload["scenes"] * scenes}
+
+
+def run_service(engine: str, image: str, name: str, *env: str) -> str:
+    """Start ``image`` as ``name``, as the compose file runs the service (read-only root, a tmpfs on /tmp, one torch
+    thread, plus ``env``'s ``KEY=VALUE``s), on a free loopback port; returns its URL (not waited for)."""
+    port = free_port()
+    run = ["run", "-d", "--name", name, "--read-only", "--tmpfs", "/tmp", "-p", f"127.0.0.1:{port}:8000"]
+    for setting in ("WAGDAT_TORCH_THREADS=1", *env):
+        run += ["-e", setting]
+    engine_run(engine, *run, image)
+    return f"http://127.0.0.1:{port}"
+
+
 def check_stop(engine: str, name: str, client: httpx.Client, url: str, checks: Checks) -> None:
     """``ENGINE stop`` while a 64-scene request is in the service: it is answered, and the container exits 0."""
-    payload = scene_request("wagdat", agents=32, k=20)
-    big = {**payload, "scenes": payload["scenes"] * 64}
+    big = big_request()
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
         pending = pool.submit(client.post, f"{url}/predict", json=big)
         time.sleep(0.3)  # the request is in the service
@@ -202,14 +218,11 @@ def check_stop(engine: str, name: str, client: httpx.Client, url: str, checks: C
 def check_container(engine: str, image: str, model_dir: Path, requests: int, checks: Checks, tmp: Path) -> None:
     """Run ``image`` as the compose file runs the service, beside this checkout's ``wagdat serve``."""
     name = f"wagdat-check-{int(time.time())}"
-    port = free_port()
-    url = f"http://127.0.0.1:{port}"
     host, host_url = start_server(model_dir, True, 1, tmp / "host.log", 16)
     with httpx.Client(timeout=60, trust_env=False) as client:
-        t0 = time.monotonic()
-        run = ["run", "-d", "--name", name, "--read-only", "--tmpfs", "/tmp", "-p", f"127.0.0.1:{port}:8000"]
-        engine_run(engine, *run, "-e", "WAGDAT_TORCH_THREADS=1", image)
         try:
+            t0 = time.monotonic()
+            url = run_service(engine, image, name)
             ready_s = ready_after_s(url, t0)
             if not checks(ready_s < math.inf, "ready", f"/readyz 200 {ready_s:.1f} s after run"):
                 print(logs(engine, name))
@@ -228,19 +241,15 @@ def check_container(engine: str, image: str, model_dir: Path, requests: int, che
 def check_workers(engine: str, image: str, checks: Checks) -> None:
     """The image with two inference processes (``WAGDAT_WORKERS=2``): a 64-scene request answered, both used."""
     name = f"wagdat-check-workers-{int(time.time())}"
-    port = free_port()
-    url = f"http://127.0.0.1:{port}"
-    payload = scene_request("wagdat", agents=32, k=20)
-    big = {**payload, "scenes": payload["scenes"] * 64}
-    run = ["run", "-d", "--name", name, "--read-only", "--tmpfs", "/tmp", "-p", f"127.0.0.1:{port}:8000"]
-    engine_run(engine, *run, "-e", "WAGDAT_TORCH_THREADS=1", "-e", "WAGDAT_WORKERS=2", image)
+    small = scene_request("wagdat", agents=32, k=20)
     try:
+        url = run_service(engine, image, name, "WAGDAT_WORKERS=2")
         with httpx.Client(timeout=120, trust_env=False) as client:
             ready_s = ready_after_s(url, time.monotonic())
             if not checks(ready_s < math.inf, "two inference processes: ready", f"after {ready_s:.1f} s"):
                 print(logs(engine, name))
                 return
-            codes = [client.post(f"{url}/predict", json=body).status_code for body in (big, payload, payload)]
+            codes = [client.post(f"{url}/predict", json=body).status_code for body in (big_request(), small, small)]
             passes = [
                 float(line.rsplit(" ", 1)[1])
                 for line in client.get(f"{url}/metrics").text.splitlines()
