@@ -35,6 +35,8 @@ def parse(argv: list[str]) -> Any:
         ctx = cmd.make_context(name, args, parent=ctx)
         if not hasattr(cmd, "resolve_command"):  # a command, not a group
             return ctx
+        # A group keeps the subcommand's name in _protected_args (click's public protected_args is deprecated since
+        # 8.2 and warns); resolve_command is what click's own Group.invoke calls.
         name, cmd, args = cmd.resolve_command(ctx, [*ctx._protected_args, *ctx.args])
 
 
