@@ -2,10 +2,11 @@
 
 One asyncio task owns a FIFO of jobs. When a runner is free (the inference thread, or one of the inference
 processes, ``service.pool``) it takes the oldest job and, when batching is on, merges every waiting job for the same
-(model, K, horizon) into it, up to ``max_batch_scenes`` scenes; while other prediction requests are still arriving
-(received by the server but not yet queued) it waits up to the batching window for them, so a lone request is never
-delayed. The merged scenes run as one ``SceneBatch`` off the event loop (which never blocks), and the samples are
-split back per request. Jobs that arrive while every runner is busy wait, and merge, for the next free one.
+(model, K, horizon) into it, up to ``max_batch_scenes`` scenes and ``max_batch_points`` predicted points; while
+other prediction requests are still arriving (received by the server but not yet queued) it waits up to the
+batching window for them, so a lone request is never delayed. The merged scenes run as one ``SceneBatch`` off the
+event loop (which never blocks), and the samples are split back per request. Jobs that arrive while every runner
+is busy wait, and merge, for the next free one.
 
 Seeded requests merge too: the predictor gets one generator per scene (``wagdat.predictor.Randomness``), each
 seeded request's scenes drawing from one generator seeded with its seed, so "the same request with the same seed
@@ -68,6 +69,11 @@ def predict_in_thread(
     return model.predict_scenes(scenes, num_samples, horizon_steps, seeds, sample_select, mode)
 
 
+def request_points(scenes: Sequence[SceneInput], num_samples: int, horizon_steps: int) -> int:
+    """Agents x samples x steps: the points a forward pass over ``scenes`` predicts (its cost and memory)."""
+    return sum(len(scene.agents) for scene in scenes) * num_samples * horizon_steps
+
+
 @dataclass
 class _Job:
     model: ServedModel
@@ -83,6 +89,10 @@ class _Job:
     def key(self) -> tuple[str, int, int, str | None, str]:
         return (self.model.name, self.num_samples, self.horizon_steps, self.sample_select, self.mode)
 
+    @property
+    def points(self) -> int:
+        return request_points(self.scenes, self.num_samples, self.horizon_steps)
+
 
 class DynamicBatcher:
     """The queue in front of the inference thread (or the inference processes).
@@ -93,6 +103,8 @@ class DynamicBatcher:
         enabled: merge compatible jobs (``False``: every request is its own forward pass).
         window_s: how long to wait for more jobs while requests are still arriving, seconds.
         max_batch_scenes: scenes in one merged pass.
+        max_batch_points: predicted points (``request_points``) in one merged pass: a job joins a group only while
+            the sum stays within it (a lone job runs whatever its size: the route bounds that).
         max_queue: waiting jobs before ``QueueFull``.
         arrivals: the number of prediction requests received and not yet answered (to know whether more are
             coming); ``None``: always wait the full window.
@@ -109,6 +121,7 @@ class DynamicBatcher:
         enabled: bool = True,
         window_s: float = 0.002,
         max_batch_scenes: int = 512,
+        max_batch_points: int | None = None,
         max_queue: int = 64,
         arrivals: Callable[[], int] | None = None,
         concurrency: int = 1,
@@ -121,6 +134,7 @@ class DynamicBatcher:
         self._enabled = enabled
         self._window_s = window_s
         self._max_batch_scenes = max_batch_scenes
+        self._max_batch_points = max_batch_points
         self._max_queue = max_queue
         self._arrivals = arrivals
         self._pending: collections.deque[_Job] = collections.deque()
@@ -182,12 +196,16 @@ class DynamicBatcher:
 
     def _take_compatible(self, group: list[_Job], scenes: int) -> int:
         key = group[0].key
+        points = sum(job.points for job in group)
+        limit = self._max_batch_points
         kept: collections.deque[_Job] = collections.deque()
         while self._pending:
             job = self._pending.popleft()
-            if job.key == key and scenes + len(job.scenes) <= self._max_batch_scenes:
+            fits = scenes + len(job.scenes) <= self._max_batch_scenes
+            if job.key == key and fits and (limit is None or points + job.points <= limit):
                 group.append(job)
                 scenes += len(job.scenes)
+                points += job.points
             else:
                 kept.append(job)
         self._pending = kept

@@ -11,10 +11,17 @@ How a request's agent becomes a row of the batch (``PredictorInfo`` gives ``dt``
   backward difference, held from the last step that moved at least ``MIN_DISPLACEMENT`` (a standing agent keeps
   the heading it arrived with), back-filled before the first such step, and 0 when the agent never moves.
 
-Samples come back ``[B, N, K, T_f, 3]`` and leave as one float64 array ``[K, T_f, 3]`` per agent in the request's
-frame, rounded to ``OUTPUT_DECIMALS`` decimals (10 micrometres; float32 inference is not more precise than that at
-100 m); the route serialises the arrays with orjson, which writes numpy arrays natively (nested Python lists cost
-as much as the forward pass of the model: measured with py-spy on the 32-vehicle benchmark request).
+The model runs in float32, whose step is 0.5 m at 5,000 km (UTM northings) and 1 m at 10,000 km: each scene's
+positions are shifted, in float64, by a whole number of kilometres (``OFFSET_QUANTUM_M``: the mean of its agents'
+last points, rounded), so the model sees coordinates within a few hundred metres of the origin and predicts as well
+at 10,000 km as next to it (the model is translation invariant); its context map is shifted with it. Scenes within
+500 m of the origin are not shifted at all.
+
+Samples come back ``[B, N, K, T_f, 3]`` and leave, shifted back in float64, as one float64 array ``[K, T_f, 3]``
+per agent in the request's frame, rounded to ``OUTPUT_DECIMALS`` decimals (10 micrometres; float32 inference is
+not more precise than that at 100 m); the route serialises the arrays with orjson, which writes numpy arrays
+natively (nested Python lists cost as much as the forward pass of the model: measured with py-spy on the 32-vehicle
+benchmark request).
 """
 
 from __future__ import annotations
@@ -22,7 +29,7 @@ from __future__ import annotations
 import base64
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -37,6 +44,7 @@ from wagdat.predictor import PredictorInfo
 # Below this displacement in one step (metres) the direction of motion is noise: the heading is held instead.
 MIN_DISPLACEMENT = 0.01
 OUTPUT_DECIMALS = 5
+OFFSET_QUANTUM_M = 1000.0  # scenes are shifted by whole multiples of this (module docstring)
 _KIND_CODES = {kind.name.lower(): int(kind) for kind in AgentKind}  # the schema's kind names -> int8 codes
 
 
@@ -48,11 +56,14 @@ class ConvertedScenes:
         batch: the padded ``SceneBatch`` (no future).
         num_agents: [B] real agents per scene, in request order (rows ``0..num_agents[b]-1`` of scene ``b``).
         context_used: [B] whether scene ``b`` got context patches.
+        offsets: [B, 2] float64 metres subtracted from scene ``b``'s x and y in ``batch`` (and added back to its
+            samples).
     """
 
     batch: SceneBatch
     num_agents: list[int]
     context_used: list[bool]
+    offsets: np.ndarray
 
 
 def scenes_to_batch(
@@ -105,15 +116,17 @@ def scenes_to_batch(
     given = np.arctan2(np.sin(points[..., 2]), np.cos(points[..., 2]))  # wrapped to [-pi, pi]
     heading = np.where(has_heading[:, None], given, inferred)  # [A, T_h+1]
 
+    b, n = len(scenes), max(num_agents)
+    scene_of = np.repeat(np.arange(b), num_agents)  # [A]
+    offsets = _scene_offsets(xy[:, -1], scene_of, b)  # [B, 2]
+
     state = np.zeros((a_total, t_h, STATE_DIM), dtype=np.float32)  # [A, T_h, 4]; drop the extra older point
-    state[..., XY] = xy[:, 1:]
+    state[..., XY] = xy[:, 1:] - offsets[scene_of][:, None]  # in float64, then float32
     state[..., HEADING] = heading[:, 1:]
     state[..., SPEED] = speed[:, 1:]
     state_mask = valid[:, 1:]  # [A, T_h]
     state[~state_mask] = 0.0
 
-    b, n = len(scenes), max(num_agents)
-    scene_of = np.repeat(np.arange(b), num_agents)  # [A]
     slot_of = np.concatenate([np.arange(c) for c in num_agents])  # [A]
     history = np.zeros((b, n, t_h, STATE_DIM), dtype=np.float32)  # [B, N, T_h, 4]
     history[scene_of, slot_of] = state
@@ -144,8 +157,29 @@ def scenes_to_batch(
     if any(context_used):
         from wagdat.data.dataset import attach_context  # the data package; imported only when a map is used
 
-        batch = attach_context(batch, maps, networks, patch_spec)
-    return ConvertedScenes(batch=batch, num_agents=num_agents, context_used=context_used)
+        # One map per (network, offset), shifted as its scenes are: scenes of one network mostly share one.
+        shifted: dict[str, Any] = {}
+        keys: list[str | None] = []
+        for net, (dx, dy) in zip(networks, offsets.tolist(), strict=True):
+            if net is None:
+                keys.append(None)
+                continue
+            key = f"{net} {dx:.0f} {dy:.0f}"
+            if key not in shifted:
+                cmap = maps[net]
+                ox, oy = cmap.origin_xy
+                shifted[key] = cmap if dx == dy == 0 else replace(cmap, origin_xy=(ox - dx, oy - dy))
+            keys.append(key)
+        batch = attach_context(batch, shifted, keys, patch_spec)
+    return ConvertedScenes(batch=batch, num_agents=num_agents, context_used=context_used, offsets=offsets)
+
+
+def _scene_offsets(last_xy: np.ndarray, scene_of: np.ndarray, scenes: int) -> np.ndarray:
+    """[B, 2]: the mean of each scene's agents' last points ``last_xy`` [A, 2], rounded to ``OFFSET_QUANTUM_M``."""
+    sums = np.zeros((scenes, 2))
+    np.add.at(sums, scene_of, last_xy)
+    mean = sums / np.bincount(scene_of, minlength=scenes)[:, None]
+    return np.round(mean / OFFSET_QUANTUM_M) * OFFSET_QUANTUM_M
 
 
 def _recent_points(agents: Sequence[AgentHistory], window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -190,6 +224,9 @@ def samples_to_scenes(
     rounded = real.astype(np.float64)  # C-contiguous
     if not np.isfinite(rounded).all():
         return None
+    if converted.offsets.any():  # back to the request's frame
+        scene_of = np.repeat(np.arange(b), converted.num_agents)  # [A]
+        rounded[..., :2] += converted.offsets[scene_of][:, None, None]
     np.round(rounded, OUTPUT_DECIMALS, out=rounded)
     out: list[dict[str, Any]] = []
     offset = 0

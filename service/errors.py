@@ -1,7 +1,8 @@
 """The service's one error body, ``{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}``, and its handlers.
 
 - 401 ``unauthorized`` (loc ``["header", "authorization"]``), 404 / 405 ``http_error``;
-- 413 ``body_too_large`` (loc ``["body"]``);
+- 408 ``body_timeout`` (loc ``["body"]``: the body did not arrive in time), 413 ``body_too_large`` (loc ``["body"]``),
+  415 ``unsupported_content_encoding`` (loc ``["header", "content-encoding"]``: a compressed body);
 - 422 every body problem: pydantic's types (``finite_number``, ``too_short``, ``missing``, ``json_invalid``...)
   with loc ``["body", ...]`` down to the offending value, and the service's own checks against the chosen model
   (``unknown_model``, ``limit_exceeded``, ``non_finite_prediction``);
@@ -62,6 +63,14 @@ def error_response(
     return Response(body, status_code=status, media_type="application/json", headers=dict(headers or {}))
 
 
+def is_json_media_type(content_type: str) -> bool:
+    """Whether FastAPI parses a body of this ``Content-Type`` as JSON: ``application/json`` or
+    ``application/*+json``, parameters aside (``text/json`` is not)."""
+    media = content_type.split(";", 1)[0].strip().lower()
+    main, _, sub = media.partition("/")
+    return main == "application" and (sub == "json" or sub.endswith("+json"))
+
+
 def _clean_loc(loc: Sequence[Any]) -> list[str | int]:
     return [part if isinstance(part, int | str) else str(part) for part in loc]
 
@@ -69,7 +78,7 @@ def _clean_loc(loc: Sequence[Any]) -> list[str | int]:
 def _validation_items(exc: RequestValidationError, request: Request) -> list[dict[str, Any]]:
     # pydantic's "input" and "ctx" may hold NaN or the whole body: never echo them (NaN is not JSON).
     content_type = request.headers.get("content-type", "")
-    if request.method == "POST" and "json" not in content_type.lower():
+    if request.method == "POST" and not is_json_media_type(content_type):
         msg = f"the body must be JSON sent with 'Content-Type: application/json' (got {content_type or 'none'!r})"
         return [{"loc": ["header", "content-type"], "msg": msg, "type": "unsupported_content_type"}]
     items = []
@@ -96,8 +105,9 @@ def install_handlers(app: FastAPI) -> None:
     @app.exception_handler(StarletteHTTPException)
     async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
         if exc.status_code == 400 and request.method == "POST":
-            # FastAPI's answer to a body it cannot decode (not UTF-8): a body problem like any other, so 422.
-            return error_response(422, ["body"], f"the body is not UTF-8 JSON ({exc.detail})", "json_invalid")
+            # FastAPI's answer to a body it cannot decode: a body problem like any other, so 422.
+            msg = "the body could not be parsed as JSON: not UTF-8, nested too deeply, or an integer too long"
+            return error_response(422, ["body"], msg, "json_invalid")
         return error_response(exc.status_code, [], str(exc.detail), "http_error", exc.headers)
 
     @app.exception_handler(Exception)

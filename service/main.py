@@ -98,6 +98,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         enabled=s.batching,
         window_s=s.batch_window_ms / 1000.0,
         max_batch_scenes=s.max_batch_scenes,
+        max_batch_points=s.max_predicted_points,
         max_queue=s.max_queue,
         arrivals=lambda: state.predict_in_flight,
         concurrency=s.workers if use_pool else 1,
@@ -142,7 +143,13 @@ def create_app(settings: Settings | None = None, registry: ModelRegistry | None 
     settings = settings if settings is not None else Settings()
     state = ServiceState(settings=settings, registry=registry)
     common: dict[int | str, dict[str, Any]] = {
-        400: {"model": ErrorResponse, "description": "malformed request headers (Content-Length)"},
+        400: {
+            "model": ErrorResponse,
+            "description": (
+                "malformed HTTP framing (a Content-Length that is not a number, two of them...): answered by the "
+                "HTTP server itself, as plain text 'Invalid HTTP request received.', before the service sees it"
+            ),
+        },
         401: {"model": ErrorResponse, "description": "bearer token missing or wrong (when WAGDAT_API_TOKEN is set)"},
     }
     app = FastAPI(

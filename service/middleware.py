@@ -1,14 +1,16 @@
-"""The ASGI middleware in front of every route: bearer-token auth, the body-size limit, request metrics.
+"""The ASGI middleware in front of every route: bearer-token auth, the body's size and time limits, request metrics.
 
 Every response carries ``Server-Timing: app;dur=MS``: the milliseconds from the request reaching the app to the
 response starting (so a client can tell the service's time from the network's and its own queueing).
 
 Pure ASGI (no ``BaseHTTPMiddleware``) so streamed bodies are counted as they arrive: a ``Content-Length`` over
-the limit is refused before reading; a body without one (chunked) is read up to the limit and refused past it.
+the limit is refused before reading; a body without one (chunked) is read up to the limit and refused past it. A
+body that has not arrived ``body_timeout_s`` after the headers gets ``408`` and the connection is closed.
 """
 
 from __future__ import annotations
 
+import asyncio
 import hmac
 import time
 
@@ -109,6 +111,18 @@ class ServiceMiddleware:
         if scope["method"] not in BODY_METHODS:
             await self.app(scope, receive, send)
             return
+        encoding = next((v for k, v in scope.get("headers", []) if k == b"content-encoding"), b"identity")
+        if encoding.strip().lower() != b"identity":
+            metrics.rejected.labels(reason="unsupported_encoding").inc()
+            shown = encoding.decode("latin-1")
+            await _send_error(
+                send,
+                415,
+                ["header", "content-encoding"],
+                f"Content-Encoding {shown!r} is not supported: send the body uncompressed",
+                "unsupported_content_encoding",
+            )
+            return
         limit = self.state.settings.max_body_bytes
         declared = next((v for k, v in scope.get("headers", []) if k == b"content-length"), None)
         if declared is not None:
@@ -123,23 +137,28 @@ class ServiceMiddleware:
                     send, 413, ["body"], f"body of {size} bytes exceeds the limit of {limit} bytes", "body_too_large"
                 )
                 return
-        # Read the body here (bounded), then replay it: the route sees it whole, and a chunked body cannot grow
-        # past the limit.
-        chunks: list[bytes] = []
-        total = 0
-        more = True
-        while more:
-            message = await receive()
-            if message["type"] == "http.disconnect":
-                return
-            chunk = message.get("body", b"")
-            total += len(chunk)
-            if total > limit:
-                metrics.rejected.labels(reason="body_too_large").inc()
-                await _send_error(send, 413, ["body"], f"body exceeds the limit of {limit} bytes", "body_too_large")
-                return
-            chunks.append(chunk)
-            more = message.get("more_body", False)
+        # Read the body here (bounded in size and in time), then replay it: the route sees it whole, a chunked body
+        # cannot grow past the limit, and a client that stops sending mid-body does not hold its slot for ever.
+        timeout = self.state.settings.body_timeout_s
+        try:
+            chunks = await asyncio.wait_for(self._read_body(receive, limit), timeout)
+        except TimeoutError:
+            metrics.rejected.labels(reason="body_timeout").inc()
+            await _send_error(
+                send,
+                408,
+                ["body"],
+                f"the body did not arrive within {timeout:g} s of the headers (WAGDAT_BODY_TIMEOUT_S)",
+                "body_timeout",
+                {"Connection": "close"},
+            )
+            return
+        if chunks is None:  # the client went away
+            return
+        if isinstance(chunks, int):
+            metrics.rejected.labels(reason="body_too_large").inc()
+            await _send_error(send, 413, ["body"], f"body exceeds the limit of {limit} bytes", "body_too_large")
+            return
         body = b"".join(chunks)
         replayed = False
 
@@ -151,3 +170,21 @@ class ServiceMiddleware:
             return await receive()
 
         await self.app(scope, replay, send)
+
+    @staticmethod
+    async def _read_body(receive: Receive, limit: int) -> list[bytes] | int | None:
+        """The body's chunks; the byte count read so far once it passes ``limit``; ``None`` on a disconnect."""
+        chunks: list[bytes] = []
+        total = 0
+        more = True
+        while more:
+            message = await receive()
+            if message["type"] == "http.disconnect":
+                return None
+            chunk = message.get("body", b"")
+            total += len(chunk)
+            if total > limit:
+                return total
+            chunks.append(chunk)
+            more = message.get("more_body", False)
+        return chunks

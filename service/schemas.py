@@ -214,6 +214,7 @@ class Limits(BaseModel):
     max_horizon_steps: int
     max_history_points: int
     max_body_bytes: int
+    max_predicted_points: int = Field(description="agents x num_samples x horizon_steps of one request, all scenes")
 
 
 class ModelDescription(BaseModel):
@@ -275,6 +276,7 @@ MODELS_EXAMPLE: JsonDict = {
                 "max_horizon_steps": 10,
                 "max_history_points": 1000,
                 "max_body_bytes": 16777216,
+                "max_predicted_points": 2000000,
             },
         }
     ],

@@ -39,7 +39,14 @@ class Settings(BaseSettings):
         max_agents: agents per scene (at most 256).
         max_samples: K per request (at most 100).
         max_history_points: points per agent history accepted in a request (older ones would be cut anyway).
+        max_predicted_points: agents x num_samples x horizon_steps of one request, summed over its scenes (what
+            its forward pass computes and its answer carries); past it ``422`` ``limit_exceeded``. Merged requests
+            share a pass only while their sum stays within it too. The default, 2 million, admits 7 scenes of 256
+            agents at K = 100 over 10 steps (the shipped vehicle model: 2.4 GB peak, 6 s on 2 threads) or 256
+            scenes of 39 agents at K = 20; the per-scene limits alone would allow 33 times that, tens of GB.
         max_body_bytes: request bodies above this get ``413``.
+        body_timeout_s: how long the body of a request may take to arrive once its headers have, seconds; past it
+            ``408`` and the connection is closed (a client that stalls mid-body holds no ``max_in_flight`` slot).
         batching: merge concurrent compatible requests into one forward pass.
         batch_window_ms: how long the batcher waits for more requests to merge, milliseconds; it only waits while
             other requests are still arriving, so a lone request is not delayed.
@@ -72,7 +79,9 @@ class Settings(BaseSettings):
     max_agents: Annotated[int, Field(ge=1, le=CONTRACT_MAX_AGENTS)] = CONTRACT_MAX_AGENTS
     max_samples: Annotated[int, Field(ge=1, le=CONTRACT_MAX_SAMPLES)] = CONTRACT_MAX_SAMPLES
     max_history_points: Annotated[int, Field(ge=2, le=100_000)] = 1000
+    max_predicted_points: Annotated[int, Field(ge=1)] = 2_000_000
     max_body_bytes: Annotated[int, Field(ge=1024)] = 16 * 1024 * 1024
+    body_timeout_s: Annotated[float, Field(gt=0.0, le=3600.0)] = 30.0
     batching: bool = True
     batch_window_ms: Annotated[float, Field(ge=0.0, le=1000.0)] = 2.0
     max_batch_scenes: Annotated[int, Field(ge=1)] = 512

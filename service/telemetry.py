@@ -20,7 +20,8 @@ class ServiceMetrics:
         queue_depth: ``wagdat_queue_depth``, prediction requests waiting for the model.
         in_flight: ``wagdat_predict_in_flight``, prediction requests received and not yet answered.
         agents_predicted: ``wagdat_agents_predicted_total{model}``.
-        rejected: ``wagdat_rejected_total{reason}`` (queue_full, body_too_large, unauthorized).
+        rejected: ``wagdat_rejected_total{reason}`` (queue_full, body_too_large, body_timeout, unsupported_encoding,
+            unauthorized).
         process_passes: ``wagdat_inference_process_passes_total{process}``, forward passes answered by each
             inference process (``WAGDAT_WORKERS`` > 1; its index, 0..N-1): how evenly the load spreads.
     """

@@ -604,6 +604,19 @@ def score_predictions(
 # --- one simulation --------------------------------------------------------------------------------------------
 
 
+def request_layout(n: int, k: int, horizon: int, spec: ModelSpec) -> tuple[int, int]:
+    """How ``n`` vehicles go to the service within ``spec``'s limits: the number of scenes (as few as the agents
+    per scene and the point limit allow) and the scenes per request (as many as the limits allow)."""
+    points = spec.max_predicted_points
+    per_scene = spec.max_agents if points is None else max(1, min(spec.max_agents, points // (k * horizon)))
+    n_scenes = math.ceil(n / per_scene)
+    if n_scenes == 0:
+        return 0, spec.max_scenes
+    largest = math.ceil(n / n_scenes)  # np.array_split's largest part
+    per_request = spec.max_scenes if points is None else max(1, min(spec.max_scenes, points // (largest * k * horizon)))
+    return n_scenes, per_request
+
+
 @dataclass
 class PendingGroup:
     """Predictions of one model made at one step, waiting for their real future.
@@ -1044,7 +1057,7 @@ class CoSimulation:
         horizon = self.request_horizon[model]
         # Split only as the limits need: chunks of neighbouring vehicles (sorted by x) keep most interactions.
         n = len(agents)
-        n_scenes = math.ceil(n / spec.max_agents)
+        n_scenes, per_request = request_layout(n, k, horizon, spec)
         order = np.argsort(x_now, kind="stable") if n_scenes > 1 else np.arange(n)
         scenes = []
         for j, idx in enumerate(np.array_split(order, n_scenes)):
@@ -1057,8 +1070,8 @@ class CoSimulation:
             scenes.append((idx, scene))
         out = np.empty((n, k, horizon, 2), dtype=np.float32)
         fetched = _Fetched()
-        for r0 in range(0, len(scenes), spec.max_scenes):
-            part = scenes[r0 : r0 + spec.max_scenes]
+        for r0 in range(0, len(scenes), per_request):
+            part = scenes[r0 : r0 + per_request]
             payload = predict_payload(
                 spec, k, horizon, self.seed * 1_000_003 + step, [sc for _, sc in part], self.config.sample_select
             )

@@ -59,6 +59,8 @@ class ModelSpec:
         history_steps: the most history points it reads.
         horizon_steps: the longest horizon it predicts, in steps.
         max_scenes, max_agents, max_samples: the request limits that apply to it.
+        max_predicted_points: agents x samples x steps that one request may ask for; ``None``: the service
+            announces no such limit (one older than it).
         sample_select: how it picks its samples by default; ``None``: it offers no choice (or the service is
             older than the field).
     """
@@ -73,11 +75,12 @@ class ModelSpec:
     max_agents: int = CONTRACT_MAX_AGENTS
     max_samples: int = CONTRACT_MAX_SAMPLES
     sample_select: str | None = None
+    max_predicted_points: int | None = None
 
     def __post_init__(self) -> None:
         if self.dt <= 0 or self.history_steps < 1 or self.horizon_steps < 1:
             raise ValueError(f"model {self.name!r}: bad dt/history_steps/horizon_steps in /v1/models")
-        if min(self.max_scenes, self.max_agents, self.max_samples) < 1:
+        if min(self.max_scenes, self.max_agents, self.max_samples, self.max_predicted_points or 1) < 1:
             raise ValueError(f"model {self.name!r}: limits must be >= 1")
 
 
@@ -111,6 +114,7 @@ def parse_models(body: Any) -> dict[str, ModelSpec]:
             max_agents=_limit(lim, "max_agents", "max_agents_per_scene", "agents", default=CONTRACT_MAX_AGENTS),
             max_samples=_limit(lim, "max_samples", "max_num_samples", "num_samples", default=CONTRACT_MAX_SAMPLES),
             sample_select=str(e["sample_select"]) if e.get("sample_select") is not None else None,
+            max_predicted_points=_limit(lim, "max_predicted_points", default=0) or None,
         )
     return out
 

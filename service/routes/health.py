@@ -1,4 +1,4 @@
-"""Liveness and readiness."""
+"""Liveness and readiness (GET, or HEAD for health checkers that send it)."""
 
 from __future__ import annotations
 
@@ -11,11 +11,13 @@ from service.schemas import HealthResponse
 router = APIRouter(tags=["health"])
 
 
+@router.head("/healthz", include_in_schema=False)
 @router.get("/healthz", response_model=HealthResponse, summary="Liveness: 200 while the process runs")
 async def healthz() -> HealthResponse:
     return HealthResponse(status="alive")
 
 
+@router.head("/readyz", include_in_schema=False)
 @router.get(
     "/readyz",
     response_model=HealthResponse,

@@ -32,6 +32,7 @@ async def list_models(state: StateDep) -> ModelsResponse:
             max_horizon_steps=info.horizon_steps,
             max_history_points=s.max_history_points,
             max_body_bytes=s.max_body_bytes,
+            max_predicted_points=s.max_predicted_points,
         )
         out.append(
             ModelDescription(

@@ -11,7 +11,7 @@ from fastapi.responses import Response
 from fastapi.routing import APIRoute
 from pydantic import ValidationError
 
-from service.batching import BatcherClosed, QueueFull
+from service.batching import BatcherClosed, QueueFull, request_points
 from service.convert import encode_base64
 from service.deps import StateDep, get_state
 from service.errors import ApiError
@@ -121,6 +121,17 @@ async def predict(body: PredictRequest, state: StateDep) -> Response:
     _check_limits(body, state, info.horizon_steps)
     horizon = body.horizon_steps if body.horizon_steps is not None else info.horizon_steps
     num_samples = _num_samples(body, state)
+    points = request_points(body.scenes, num_samples, horizon)
+    if points > state.settings.max_predicted_points:
+        agents = sum(len(scene.agents) for scene in body.scenes)
+        raise ApiError(
+            422,
+            ["body", "scenes"],
+            f"{agents} agents x {num_samples} samples x {horizon} steps = {points} predicted points, more than the "
+            f"service's limit of {state.settings.max_predicted_points} per request: send fewer agents or samples "
+            "per request (or a shorter horizon_steps)",
+            "limit_exceeded",
+        )
     retry = {"Retry-After": str(state.settings.retry_after_s)}
     try:
         scenes = await batcher.submit(

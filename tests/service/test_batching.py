@@ -90,6 +90,19 @@ async def test_requests_merge_only_with_the_same_sample_selection(tmp_path: Any)
     assert passes == sorted([("iid", 2), (None, 2), ("kmeans", 1)], key=str)
 
 
+async def test_merged_passes_stay_within_the_point_limit(tmp_path: Any) -> None:
+    # Each request: 1 agent x 2 samples x 6 steps = 12 points; a pass holds at most 24 of them.
+    fake = FakeCVM()
+    s = Settings(model_dir=tmp_path, batch_window_ms=0.0, max_predicted_points=24)
+    async with client_for(s, make_registry(fake)) as c:
+        first = await _hold_first(c, fake)
+        rest = [asyncio.create_task(c.post("/predict", json=req(x))) for x in (0.0, 1.0, 2.0)]
+        await _queued(c, 3)
+        fake.gate.set()  # type: ignore[union-attr]
+        assert all(r.status_code == 200 for r in await asyncio.gather(first, *rest))
+    assert [call.batch_size for call in fake.calls] == [1, 2, 1]
+
+
 async def test_batching_off_runs_each_request_alone(tmp_path: Any) -> None:
     fake = FakeCVM()
     async with client_for(Settings(model_dir=tmp_path, batching=False), make_registry(fake)) as c:

@@ -119,3 +119,52 @@ def test_mixed_lengths_and_arities_match_each_agent_alone() -> None:
         for attr in ("length", "width"):
             a, b = getattr(together, attr)[0, i].item(), getattr(alone, attr)[0, 0].item()
             assert (math.isnan(a) and math.isnan(b)) or a == b
+
+
+def test_far_scenes_are_shifted_by_whole_kilometres_and_back() -> None:
+    # A UTM-like track 9,900 km out, and the same track near the origin: float32 holds 1 m steps out there, so the
+    # batch carries the far scene shifted by 9,900 km in float64; its samples come back shifted again.
+    track = [[123.0, 45.0], [124.5, 45.2], [126.0, 45.5]]
+    far = [[9_900_000.0 + x, 9_900_000.0 + y] for x, y in track]
+    conv_far = scenes_to_batch([scene({"agent_id": "a", "kind": "vehicle", "history": far})], INFO)
+    conv_near = scenes_to_batch([scene({"agent_id": "a", "kind": "vehicle", "history": track})], INFO)
+    assert conv_far.offsets.tolist() == [[9_900_000.0, 9_900_000.0]]
+    assert conv_near.offsets.tolist() == [[0.0, 0.0]]  # within 500 m of the origin: not shifted
+    assert torch.equal(conv_far.batch.history, conv_near.batch.history)
+    samples = conv_far.batch.history[:, :, None, -1:, :3].clone()  # [B, N, K=1, T=1, 3]: the last pose
+    out = samples_to_scenes(samples, [scene({"agent_id": "a", "kind": "vehicle", "history": far})], conv_far)
+    assert out is not None
+    assert out[0]["agents"][0]["samples"][0, 0, :2].tolist() == far[-1]  # exact: the shift is done in float64
+    assert out[0]["agents"][0]["samples"][0, 0, 2] == pytest.approx(math.atan2(0.3, 1.5), abs=1e-5)
+
+
+def test_each_scene_has_its_own_shift() -> None:
+    s0 = scene({"agent_id": "a", "kind": "vehicle", "history": [[2400.0, -700.0], [2401.0, -700.0]]}, scene_id="s0")
+    s1 = scene({"agent_id": "b", "kind": "vehicle", "history": [[10.0, 20.0], [11.0, 20.0]]}, scene_id="s1")
+    conv = scenes_to_batch([s0, s1], INFO)
+    assert conv.offsets.tolist() == [[2000.0, -1000.0], [0.0, 0.0]]
+    assert conv.batch.history[0, 0, -1, :2].tolist() == [401.0, 300.0]
+    assert conv.batch.history[1, 0, -1, :2].tolist() == [11.0, 20.0]
+
+
+def test_the_context_map_moves_with_a_shifted_scene() -> None:
+    # The same map and track 5,000 km out and at the origin give the same patches.
+    from wagdat.data.context import ContextMap, PatchSpec
+
+    gen = torch.Generator().manual_seed(0)
+    density, velocity = torch.rand(80, 90, generator=gen), torch.randn(2, 80, 90, generator=gen)
+    spec = PatchSpec(size=6, resolution=1.0, forward_offset=2.0)
+    track = [[30.0, 40.0, 0.3], [31.0, 40.3, 0.3], [32.0, 40.6, 0.35]]
+    patches = []
+    for shift in (0.0, 5_000_000.0):
+        cmap = ContextMap(density=density, velocity=velocity, origin_xy=(shift - 5.0, shift + 2.0), name="net")
+        history = [[x + shift, y + shift, h] for x, y, h in track]
+        s = SceneInput.model_validate(
+            {"scene_id": "s", "network": "net", "agents": [{"agent_id": "a", "kind": "vehicle", "history": history}]}
+        )
+        conv = scenes_to_batch([s], INFO, context_maps={"net": cmap}, patch_spec=spec)
+        assert conv.context_used == [True]
+        patches.append(conv.batch.context_history)
+    assert patches[0] is not None and patches[1] is not None
+    assert patches[0].abs().sum() > 0
+    torch.testing.assert_close(patches[1], patches[0], atol=1e-4, rtol=0)

@@ -81,3 +81,12 @@ async def test_openapi_has_an_example_on_every_body(settings: Settings, fake: Fa
                 assert has_example(op["requestBody"]["content"]), (path, method)
             for status, resp in op["responses"].items():
                 assert has_example(resp.get("content", {})), (path, method, status)
+
+
+async def test_health_checks_answer_head_too(settings: Settings, fake: FakeCVM) -> None:
+    async with client_for(settings, make_registry(fake)) as c:
+        for path in ("/healthz", "/readyz"):
+            r = await c.head(path)
+            assert r.status_code == 200 and r.content == b"", path
+        paths = (await c.get("/openapi.json")).json()["paths"]
+    assert set(paths["/healthz"]) == {"get"}  # HEAD stays out of the API document

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import gzip
 import json
 import math
 from typing import Any
@@ -18,6 +19,7 @@ from pydantic import ValidationError
 from service.schemas import PredictRequest
 from service.settings import Settings
 from tests.service.conftest import FakeCVM, agent, body, client_for, make_registry
+from wagdat.layout import SPEED
 
 pytestmark = pytest.mark.anyio
 
@@ -283,15 +285,15 @@ async def test_wrong_content_type_is_named(settings: Settings, fake: FakeCVM) ->
 
 async def test_non_finite_model_output_is_422_not_500(settings: Settings) -> None:
     class FarOut(FakeCVM):
-        """Overflows far from the origin (as a float32 model may): inf for histories past x = 1000 m."""
+        """Overflows out of its range (as a float32 model may): inf for speeds above 1000 m/s."""
 
         def predict(self, batch: Any, num_samples: int, **kw: Any) -> Any:
             out = super().predict(batch, num_samples, **kw)
-            return out * math.inf if bool((batch.history[..., 0] > 1000).any()) else out
+            return out * math.inf if bool((batch.history[..., SPEED] > 1000).any()) else out
 
     async with client_for(settings, make_registry(FarOut())) as c:
         ok = await c.post("/predict", json=body([[agent("a", STRAIGHT)]]))
-        r = await c.post("/predict", json=body([[agent("a", [[5000.0, 0.0], [5001.0, 0.0]])]]))
+        r = await c.post("/predict", json=body([[agent("a", [[0.0, 0.0], [5000.0, 0.0]])]]))
     assert ok.status_code == 200
     assert r.status_code == 422 and r.json()["detail"][0]["type"] == "non_finite_prediction"
 
@@ -408,3 +410,71 @@ def test_one_pass_json_validation_agrees_with_fastapis(payload: Any) -> None:
     assert (one_pass is None) == (two_pass is None)
     if one_pass is not None and two_pass is not None:
         assert one_pass == two_pass and one_pass.model_fields_set == two_pass.model_fields_set
+
+
+async def test_far_from_the_origin_predicts_as_near_it(settings: Settings) -> None:
+    # UTM-like coordinates: 9,900 km out, float32 steps are 1 m; the service shifts each scene in float64, so the
+    # model's answer there is its answer near the origin, moved.
+    from wagdat.model import SocialWaGDAT
+
+    torch.manual_seed(0)
+    model = SocialWaGDAT.from_config({"variant": "T+C+K"}, {"dt": 0.5, "history_steps": 4, "horizon_steps": 6}).eval()
+    torch.nn.init.normal_(model.decoder.core.head.weight, std=0.1)
+    track = [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [8.0, 0.1, 0.02], [12.0, 0.3, 0.05]]
+    other = [[20.0, 8.0], [20.0, 5.0], [20.0, 2.0]]
+    out = {}
+    async with client_for(settings, make_registry(model)) as c:
+        for dx, dy in ((0.0, 0.0), (9_900_123.4, 9_899_876.6)):
+            moved = [[[x + dx, y + dy, *rest] for x, y, *rest in h] for h in (track, other)]
+            scene = [[agent("a", moved[0]), agent("b", moved[1])]]
+            r = await c.post("/predict", json=body(scene, num_samples=4, seed=3))
+            assert r.status_code == 200, r.text
+            samples = np.array([a["samples"] for a in r.json()["scenes"][0]["agents"]])  # [N, K, T, 3]
+            samples[..., 0] -= dx
+            samples[..., 1] -= dy
+            out[dx] = samples
+    near, far = out[0.0], out[9_900_123.4]
+    assert np.abs(near[..., :2]).max() > 5.0  # they went somewhere
+    np.testing.assert_allclose(far, near, atol=1e-3)
+
+
+async def test_a_request_past_the_point_limit_is_422(tmp_path: Any, fake: FakeCVM) -> None:
+    # FakeCVM predicts 6 steps: 3 agents x 2 samples x 6 steps = 36 points.
+    s = Settings(model_dir=tmp_path, max_predicted_points=30)
+    three = [[agent(name, STRAIGHT) for name in "abc"]]
+    async with client_for(s, make_registry(fake)) as c:
+        big = await c.post("/predict", json=body(three, num_samples=2))
+        shorter = await c.post("/predict", json=body(three, num_samples=2, horizon_steps=5))  # 30 points
+        fewer = await c.post("/predict", json=body([three[0][:2]], num_samples=2))  # 24 points
+    assert big.status_code == 422
+    item = big.json()["detail"][0]
+    assert item["type"] == "limit_exceeded" and item["loc"] == ["body", "scenes"]
+    assert "3 agents x 2 samples x 6 steps = 36" in item["msg"] and "limit of 30" in item["msg"]
+    assert shorter.status_code == 200 and fewer.status_code == 200
+
+
+async def test_a_compressed_body_is_415_and_a_json_like_content_type_is_named(
+    settings: Settings, fake: FakeCVM
+) -> None:
+    raw = json.dumps(body([[agent("a", STRAIGHT)]])).encode()
+    async with client_for(settings, make_registry(fake)) as c:
+        zipped = await c.post(
+            "/predict",
+            content=gzip.compress(raw),
+            headers={"content-type": "application/json", "content-encoding": "gzip"},
+        )
+        text_json = await c.post("/predict", content=raw, headers={"content-type": "text/json"})
+        plus_json = await c.post("/predict", content=raw, headers={"content-type": "application/vnd.x+json"})
+    assert zipped.status_code == 415
+    assert zipped.json()["detail"][0]["type"] == "unsupported_content_encoding"
+    assert "gzip" in zipped.json()["detail"][0]["msg"]
+    assert text_json.status_code == 422
+    assert text_json.json()["detail"][0]["loc"] == ["header", "content-type"]
+    assert plus_json.status_code == 200  # FastAPI reads application/*+json as JSON
+
+
+async def test_a_body_that_cannot_be_parsed_says_why(settings: Settings, fake: FakeCVM) -> None:
+    async with client_for(settings, make_registry(fake)) as c:
+        deep = await c.post("/predict", content=b"[" * 5000 + b"]" * 5000, headers={"content-type": "application/json"})
+    assert deep.status_code == 422
+    assert "nested too deeply" in deep.json()["detail"][0]["msg"]

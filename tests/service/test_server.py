@@ -56,9 +56,11 @@ class Server:
     checkpoint: Path
 
 
-def start(model_dir: Path, log: Path, *extra: str) -> tuple[subprocess.Popen[bytes], str]:
+def start(
+    model_dir: Path, log: Path, *extra: str, env_extra: dict[str, str] | None = None
+) -> tuple[subprocess.Popen[bytes], str]:
     port = free_port()
-    env = {**os.environ, "WAGDAT_TORCH_THREADS": "1", "WAGDAT_BATCH_WINDOW_MS": "2"}
+    env = {**os.environ, "WAGDAT_TORCH_THREADS": "1", "WAGDAT_BATCH_WINDOW_MS": "2", **(env_extra or {})}
     env.pop("WAGDAT_API_TOKEN", None)
     cmd = [sys.executable, "-m", "wagdat.cli", "serve", "--port", str(port), "--model-dir", str(model_dir), *extra]
     with log.open("wb") as fh:
@@ -80,6 +82,17 @@ def wait_ready(proc: subprocess.Popen[bytes], url: str, log: Path, timeout: floa
     raise AssertionError(f"server not ready after {timeout} s:\n{log.read_text()}")
 
 
+def stop(proc: subprocess.Popen[bytes]) -> None:
+    """SIGTERM, then a kill after 30 s."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.fixture(scope="module")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     root = tmp_path_factory.mktemp("serve")
@@ -90,13 +103,7 @@ def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
         wait_ready(proc, url, root / "server.log")
         yield Server(proc, url, root / "server.log", checkpoint)
     finally:
-        if proc.poll() is None:
-            proc.send_signal(signal.SIGTERM)
-            try:
-                proc.wait(30)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop(proc)
 
 
 def request(num_scenes: int = 3, agents: int = 4, **kw: Any) -> dict[str, Any]:
@@ -230,6 +237,43 @@ def test_sigterm_drains_an_in_flight_request_then_exits_zero(tmp_path: Path) -> 
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_a_body_that_stalls_gets_408_and_frees_its_slot(tmp_path: Path) -> None:
+    # One /predict slot; a client sends the headers and half its body, then stops: the service answers 408 after
+    # the body timeout, closes the connection, and the next request gets the slot.
+    (tmp_path / "models").mkdir()
+    make_checkpoint(tmp_path / "models")
+    env = {"WAGDAT_BODY_TIMEOUT_S": "1.5", "WAGDAT_MAX_IN_FLIGHT": "1"}
+    proc, url = start(tmp_path / "models", tmp_path / "server.log", env_extra=env)
+    try:
+        wait_ready(proc, url, tmp_path / "server.log")
+        body = httpx.Request("POST", f"{url}/predict", json=request(1, 2)).read()
+        sock = socket.create_connection(("127.0.0.1", int(url.rsplit(":", 1)[1])), timeout=30)
+        head = (
+            "POST /predict HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+            f"Content-Length: {len(body)}\r\n\r\n"
+        )
+        sock.sendall(head.encode() + body[:10])
+        start_s = time.monotonic()
+        deadline = start_s + 10
+        while "wagdat_predict_in_flight 1.0" not in httpx.get(f"{url}/metrics").text:
+            assert time.monotonic() < deadline, "the request never reached the app"
+            time.sleep(0.05)
+        held = httpx.post(f"{url}/predict", json=request(1, 2), timeout=30)
+        assert held.status_code == 503  # the stalled body holds the one slot
+        answer = b""
+        while chunk := sock.recv(65536):  # until the server closes the connection
+            answer += chunk
+        waited = time.monotonic() - start_s
+        sock.close()
+        assert answer.startswith(b"HTTP/1.1 408"), answer[:300]
+        assert b"body_timeout" in answer
+        assert 1.0 < waited < 10.0, waited
+        after = httpx.post(f"{url}/predict", json=request(1, 2), timeout=30)
+        assert after.status_code == 200, after.text
+    finally:
+        stop(proc)
 
 
 def failed_start(model_dir: Path, log: Path, *extra: str) -> str:

@@ -16,6 +16,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import httpx
@@ -32,6 +33,7 @@ from sumo_scenarios.cosim import (
     VehicleSlots,
     parse_seeds,
     predict_payload,
+    request_layout,
     run_cosim,
     score_predictions,
     steps_of,
@@ -524,3 +526,14 @@ def test_user_network_from_net_and_route_files(service: str, tmp_path: Path, mon
     # an unknown network is not sent to the service as if it had a context map for it
     assert sent and all("network" not in scene for p in sent for scene in p["scenes"])
     assert "minADE_3" in r.output
+
+
+def test_requests_split_as_the_services_limits_need() -> None:
+    spec = ModelSpec(name="m", version="v", kind="vehicle", dt=0.5, history_steps=4, horizon_steps=10)
+    assert request_layout(300, 20, 10, spec) == (2, 256)  # 256 agents a scene; no point limit announced
+    assert request_layout(0, 20, 10, spec) == (0, 256)
+    # 2,000 points a request: at most 10 agents of K = 20 over 10 steps in a scene, and one such scene a request
+    capped = replace(spec, max_predicted_points=2000)
+    assert request_layout(25, 20, 10, capped) == (3, 1)
+    assert request_layout(25, 5, 10, capped) == (1, 1)  # 25 agents x 5 x 10 = 1,250 points: one scene
+    assert request_layout(90, 1, 10, replace(capped, max_agents=30)) == (3, 6)  # 30-agent scenes, 300 points each

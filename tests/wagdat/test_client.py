@@ -50,7 +50,9 @@ def test_parse_models_reads_limits_per_model() -> None:
     spec = parse_models(body)["cvm"]
     assert (spec.dt, spec.history_steps, spec.horizon_steps) == (0.5, 4, 10)
     assert (spec.max_scenes, spec.max_agents, spec.max_samples) == (8, 16, 50)
-    assert spec.sample_select is None
+    assert spec.sample_select is None and spec.max_predicted_points is None  # not announced
+    body["models"][0]["limits"]["max_predicted_points"] = 4000
+    assert parse_models(body)["cvm"].max_predicted_points == 4000
     body["models"].append({**body["models"][0], "name": "wagdat", "sample_select": "kmeans"})
     assert parse_models(body)["wagdat"].sample_select == "kmeans"
 
