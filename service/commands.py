@@ -5,13 +5,18 @@ from __future__ import annotations
 import logging
 import os
 import signal
+import socket
 import sys
 from pathlib import Path
 from types import FrameType
+from typing import TYPE_CHECKING
 
 import typer
 
 from wagdat.errors import UserError
+
+if TYPE_CHECKING:
+    from service.settings import Settings
 
 logger = logging.getLogger(__name__)
 
@@ -26,6 +31,45 @@ class _HideStartupTraceback(logging.Filter):
 def _exit_zero(signum: int, frame: FrameType | None) -> None:
     # uvicorn re-raises the SIGTERM it caught once it has drained; a drained stop is a clean exit.
     sys.exit(0)
+
+
+def _source(field: str, options: dict[str, object]) -> str:
+    """Where a setting came from: its option (``--port``) when given, else its variable (``WAGDAT_PORT``)."""
+    return f"--{field.replace('_', '-')}" if field in options else f"WAGDAT_{field.upper()}"
+
+
+def _settings(options: dict[str, object]) -> Settings:
+    """The service's ``Settings``: ``options`` (given on the command line) over the ``WAGDAT_*`` environment.
+
+    Checked before anything starts; then the options become ``WAGDAT_*`` variables, so that every worker process
+    reads the same settings.
+
+    Raises:
+        UserError: naming the option, or the variable, of each setting that is wrong (and a host that does not
+            resolve, which uvicorn would only report as "[Errno -2] Name or service not known").
+    """
+    from pydantic import ValidationError
+
+    from service.settings import Settings
+
+    try:
+        settings = Settings(**options)  # type: ignore[arg-type]  # init arguments override the environment
+    except ValidationError as exc:
+        problems = []
+        for e in exc.errors():
+            field = "_".join(map(str, e["loc"]))
+            where = _source(field, options) if field else "settings"
+            problems.append(f"{where}: {e['msg']} (got {e['input']!r})" if field else f"{where}: {e['msg']}")
+        raise UserError("; ".join(problems)) from None
+    if settings.model_dir is not None and not settings.model_dir.is_dir():
+        raise UserError(f"{_source('model_dir', options)} {settings.model_dir}: not a directory")
+    try:
+        socket.getaddrinfo(settings.host, None)
+    except (OSError, UnicodeError):  # socket.gaierror is an OSError; IDNA rejects some names (empty labels)
+        raise UserError(f"{_source('host', options)} {settings.host}: not an address or a resolvable name") from None
+    for name, value in options.items():
+        os.environ[f"WAGDAT_{name.upper()}"] = str(value)
+    return settings
 
 
 def serve(
@@ -44,23 +88,15 @@ def serve(
 ) -> None:
     """Serve the predictors over HTTP until SIGTERM or Ctrl-C (readiness on /readyz)."""
     import uvicorn
-    from pydantic import ValidationError
+    from uvicorn.config import LOG_LEVELS
 
-    from service.main import create_app
-    from service.settings import Settings
+    if log_level.lower() not in LOG_LEVELS:
+        raise UserError(f"--log-level: unknown level {log_level!r} (expected one of: {', '.join(LOG_LEVELS)})")
+    given = {"host": host, "port": port, "model_dir": model_dir, "models": models, "workers": workers}
+    settings = _settings({name: value for name, value in given.items() if value is not None})
 
-    # Options become WAGDAT_* variables so that every worker process reads the same settings.
-    options = (("HOST", host), ("PORT", port), ("MODEL_DIR", model_dir), ("MODELS", models), ("WORKERS", workers))
-    for name, value in options:
-        if value is not None:
-            os.environ[f"WAGDAT_{name}"] = str(value)
-    try:
-        settings = Settings()
-    except ValidationError as exc:
-        problems = "; ".join(f"WAGDAT_{'_'.join(map(str, e['loc'])).upper()}: {e['msg']}" for e in exc.errors())
-        raise UserError(f"invalid settings: {problems}") from None
-    if settings.model_dir is not None and not settings.model_dir.is_dir():
-        raise UserError(f"--model-dir / WAGDAT_MODEL_DIR {settings.model_dir}: not a directory")
+    from service.main import create_app  # torch and the models' code: once the options are known to be good
+
     logging.getLogger("uvicorn.error").addFilter(_HideStartupTraceback())
     common = {
         "host": settings.host,

@@ -8,7 +8,9 @@ in parallel processes and build the dataset; ``data plot``: one PNG per network 
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import logging
+import math
 import multiprocessing
 from pathlib import Path
 
@@ -30,7 +32,7 @@ def scenarios_build(
     from sumo_scenarios.build import build_network, check_network
     from sumo_scenarios.scenarios import resolve_names
 
-    names = resolve_names(name)
+    names = resolve_names(name, "--name")
     if check:
         stale = [n for n in names if not check_network(n)]
         for n in names:
@@ -77,22 +79,35 @@ def _record_job(
     return out, tracks.meta, tracks.num_agents, tracks.num_rows
 
 
-def _last_departure(route_file: Path) -> float | None:
-    """The latest ``depart`` of a vehicle/trip (or ``end`` of a flow) in a route file, seconds; None if none."""
+def _departures(route_file: Path) -> tuple[int, float | None]:
+    """``(departing elements, latest departure s)`` of a route file: the ``<vehicle>``, ``<trip>`` and ``<flow>``
+    elements, and the latest ``depart`` of a vehicle/trip or ``end`` of a flow (``inf`` for a flow without one,
+    which SUMO runs on; ``None`` when no element gives a time)."""
     import xml.etree.ElementTree as ET
 
-    last = None
+    count, last = 0, None
     for _event, elem in ET.iterparse(route_file, events=("end",)):
-        value = {"flow": elem.get("end"), "vehicle": elem.get("depart"), "trip": elem.get("depart")}.get(elem.tag)
+        if elem.tag not in ("vehicle", "trip", "flow"):
+            continue
+        count += 1
+        value = elem.get("end") if elem.tag == "flow" else elem.get("depart")
         try:
-            t = float(value) if value is not None else None
+            t = float(value) if value is not None else (math.inf if elem.tag == "flow" else None)
         except ValueError:  # "triggered", "now"...: not a time
             t = None
         if t is not None:
             last = t if last is None else max(last, t)
-        if elem.tag in ("vehicle", "trip", "flow"):
-            elem.clear()
-    return last
+        elem.clear()
+    return count, last
+
+
+def _remove_outputs(files: list[Path], folders: list[Path]) -> None:
+    """Remove the files a failed run wrote, then the folders it made (the deepest first, only if empty)."""
+    for p in files:
+        p.unlink(missing_ok=True)
+    for folder in reversed(folders):
+        with contextlib.suppress(OSError):
+            folder.rmdir()
 
 
 def data_sumo(
@@ -122,8 +137,9 @@ def data_sumo(
     --route-file (only SUMO's seed changes: speed factors, driver imperfection); write one route file per seed and
     run once per seed for different departures.
     """
-    from sumo_scenarios.recorder import check_xml, steps_per_frame
+    from sumo_scenarios.recorder import check_seed, check_xml, steps_per_frame
     from sumo_scenarios.scenarios import resolve_names
+    from wagdat.data.splits import SplitSpec
 
     if net_file is not None or route_file is not None:
         if scenario is not None:
@@ -140,12 +156,15 @@ def data_sumo(
         raise UserError(f"--minutes must be positive, got {minutes:g}")
     if seeds < 1 or seed < 0:
         raise UserError(f"--seed must be >= 0 and --seeds >= 1, got {seed} and {seeds}")
+    check_seed(seed)
+    check_seed(seed + seeds - 1, "--seed + --seeds - 1")  # the last seed run
     if jobs < 1:
         raise UserError(f"--jobs must be >= 1, got {jobs}")
     if warmup < 0:
         raise UserError(f"--warmup must be >= 0, got {warmup:g}")
     steps_per_frame(dt, 0.1)
-    spec = window_spec("vehicles", history_steps)
+    split = SplitSpec()  # build_dataset's default, which the dataset below is cut with
+    spec = window_spec("vehicles", history_steps, split)  # before simulating: a window must fit in a split block
     if abs(dt - spec.dt) > 1e-9:  # the dataset's windows need the recording's frames at their spacing
         raise UserError(
             f"--dt {dt:g} s: the vehicle dataset's windows are {spec.dt:g} s apart; record at --dt {spec.dt:g}"
@@ -153,16 +172,20 @@ def data_sumo(
     if out.exists() and not out.is_dir():
         raise UserError(f"--out: {out} exists and is not a folder")
     if route_file is not None:
-        last, end = _last_departure(route_file), warmup + minutes * 60.0
-        if last is None or last < end - 60.0:
+        count, last = _departures(route_file)
+        if count == 0:
+            raise UserError(f"{route_file}: no <vehicle>, <trip> or <flow>: the recording would hold no traffic")
+        end = warmup + minutes * 60.0
+        if last is not None and last < end - 60.0:
             typer.echo(
-                f"warning: {route_file}: last departure at {last if last is not None else 'none'} s, but the recording "
-                f"runs to {end:g} s (--warmup + --minutes): traffic thins out at the end",
+                f"warning: {route_file}: last departure at {last:g} s, but the recording runs to {end:g} s "
+                "(--warmup + --minutes): traffic thins out at the end",
                 err=True,
             )
 
     runs = [(n, s) for n in names for s in range(seed, seed + seeds)]
     tracks_dir = out / "tracks"
+    made = [d for d in (out, tracks_dir) if not d.exists()]  # removed again if the run fails (when still empty)
     tracks_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     results = {}
@@ -188,23 +211,25 @@ def data_sumo(
                 path, meta, agents, rows = fut.result()
                 written.append(Path(path))
                 results[futures[fut]] = (Path(path), meta, agents, rows)
-    except BaseException:
-        for p in written:
-            p.unlink(missing_ok=True)
+        for n, s in runs:
+            path, meta, agents, rows = results[(n, s)]
+            typer.echo(
+                f"{n} seed {s}: {agents} vehicles, {rows} rows, teleports {meta['teleports']}, collisions "
+                f"{meta['collisions']}, vehicles in network per minute {meta['vehicles_per_minute']} -> {path}"
+            )
+        if not any(results[r][3] for r in runs):
+            what = route_file if route_file is not None else ", ".join(names)
+            raise UserError(f"{what}: no vehicle was in the network while recording: the dataset would be empty")
+
+        from wagdat.data.build import build_dataset
+        from wagdat.data.tracks import load_tracks
+
+        summary = build_dataset([load_tracks(results[r][0]) for r in runs], out, spec, split)
+    except BaseException:  # a failed run leaves nothing: no tracks, no empty OUT/tracks/
+        _remove_outputs(written, made)
         raise
-    for n, s in runs:
-        path, meta, agents, rows = results[(n, s)]
-        typer.echo(
-            f"{n} seed {s}: {agents} vehicles, {rows} rows, teleports {meta['teleports']}, "
-            f"collisions {meta['collisions']}, vehicles in network per minute {meta['vehicles_per_minute']} -> {path}"
-        )
-
-    from wagdat.data.build import build_dataset
-    from wagdat.data.tracks import load_tracks
-
-    summary = build_dataset([load_tracks(results[r][0]) for r in runs], out, spec)
-    for split, s in summary.get("splits", {}).items():
-        typer.echo(f"{split}: {s.get('scenes')} scenes, {s.get('agents')} agents")
+    for name, counts in summary.get("splits", {}).items():
+        typer.echo(f"{name}: {counts.get('scenes')} scenes, {counts.get('agents')} agents")
 
 
 def data_plot(

@@ -31,6 +31,7 @@ import logging
 import math
 import multiprocessing
 import time
+import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -64,9 +65,32 @@ MIN_HISTORY_POINTS = 2
 # whatever its size (one group or ten), and one call per period took a fifth of the roundabout's wall time
 # (``benchmarks/cosim_speed.py``). The ring keeps that much more history, so the result is the same.
 SCORE_EVERY_S = 2.0
+# SUMO's --seed is a C int (a larger one fails its start: "While processing option 'seed'").
+MAX_SEED = 2**31 - 1
+# The elements of a route file that depart vehicles (persons and containers are not predicted).
+_DEPARTING = frozenset({"vehicle", "trip", "flow"})
 
 
 # --- configuration ---------------------------------------------------------------------------------------------
+
+
+class ConfigError(ValueError):
+    """A ``CosimConfig`` setting out of range.
+
+    Attributes:
+        field: the dataclass field (the CLI names its option instead: ``sumo_scenarios.cosim_commands``).
+        problem: what is wrong with it, e.g. ``must be >= 0, got -1``.
+    """
+
+    def __init__(self, field: str, problem: str) -> None:
+        super().__init__(f"{field}: {problem}")
+        self.field = field
+        self.problem = problem
+
+
+def _positive(x: float) -> bool:
+    """``x`` > 0 and finite (NaN fails every comparison, so ``x <= 0`` alone lets it through)."""
+    return math.isfinite(x) and x > 0
 
 
 @dataclass(frozen=True)
@@ -124,6 +148,45 @@ class NetworkSource:
         }
 
 
+def _has_element(path: Path, tags: frozenset[str]) -> bool:
+    """Whether ``path`` holds an element named one of ``tags`` (reading stops at the first)."""
+    for event, elem in ET.iterparse(path, events=("start", "end")):
+        if event == "start" and elem.tag.rsplit("}", 1)[-1] in tags:
+            return True
+        if event == "end":
+            elem.clear()  # bounded memory on a big file
+    return False
+
+
+def check_source(source: NetworkSource) -> None:
+    """Check a user network's files before the service is contacted or SUMO started.
+
+    The files are checked as ``start_simulation`` checks them (``recorder.check_xml``: existence, well-formed XML,
+    root element, a net with edges), a ``.sumocfg``'s net-file too; and a route file must depart a vehicle: SUMO
+    would start on one that departs none, simulate an empty network, and the report would be a table of ``-``.
+
+    Raises:
+        UserError: the file, and what is wrong.
+    """
+    from sumo_scenarios.recorder import check_xml
+
+    if source.sumocfg is not None:
+        from sumo_scenarios.cosim_report import net_file_of
+
+        check_xml(source.sumocfg, "sumocfg")
+        net = net_file_of(source)
+        if net is not None and net.is_file():  # a missing one: SUMO's own message names it
+            check_xml(net, "net")
+    elif source.net_file is not None and source.route_file is not None:
+        check_xml(source.net_file, "net")
+        routes = check_xml(source.route_file, "route")
+        if not _has_element(routes, _DEPARTING):
+            raise UserError(
+                f"--route-file {source.route_file}: departs no vehicle (no <vehicle>, <trip> or <flow>): "
+                "nothing to predict"
+            )
+
+
 @dataclass(frozen=True)
 class CosimConfig:
     """Settings of one co-simulation run (all seeds).
@@ -160,6 +223,11 @@ class CosimConfig:
             model's own. I.i.d. samples (the shipped model's own, with its quantile noise) cost about 0.6x the
             forward pass of the K-means or K-medoids selection from 1.6 K draws.
         progress: show a tqdm progress bar.
+
+    Raises:
+        UserError: a setting out of range that names its CLI option itself (``--duration``, ``-k``, ...).
+        ConfigError: any other setting out of range (NaN and infinities included), naming the field; the CLI
+            (``cosim_commands.cosim_config``) turns those of its options into ``UserError``s.
     """
 
     source: NetworkSource
@@ -192,30 +260,37 @@ class CosimConfig:
             raise UserError(f"--models: a model is named twice in {','.join(self.models)}")
         if not 1 <= self.num_samples <= CONTRACT_MAX_SAMPLES:
             raise UserError(f"-k: must be in 1..{CONTRACT_MAX_SAMPLES}, got {self.num_samples}")
-        if self.duration_s <= 0:
-            raise UserError(f"--duration: must be positive, got {self.duration_s}")
-        if self.warmup_s < 0:
-            raise UserError(f"--warmup: must be >= 0, got {self.warmup_s}")
-        if self.period_s is not None and self.period_s <= 0:
-            raise UserError(f"--period: must be positive, got {self.period_s}")
+        if not _positive(self.duration_s):
+            raise UserError(f"--duration: must be positive and finite, got {self.duration_s}")
+        if not (math.isfinite(self.warmup_s) and self.warmup_s >= 0):
+            raise UserError(f"--warmup: must be >= 0 and finite, got {self.warmup_s}")
+        if self.period_s is not None and not _positive(self.period_s):
+            raise UserError(f"--period: must be positive and finite, got {self.period_s}")
         if not 0 < self.step_length_s <= 1.0:
             raise UserError(f"--step-length: must be in (0, 1] seconds, got {self.step_length_s}")
-        if not self.horizons_s or any(h <= 0 for h in self.horizons_s):
-            raise ValueError(f"horizons_s must be positive, got {self.horizons_s}")
-        if self.miss_threshold_m <= 0:
-            raise ValueError(f"miss_threshold_m must be positive, got {self.miss_threshold_m}")
+        if not self.horizons_s or not all(_positive(h) for h in self.horizons_s):
+            raise ConfigError("horizons_s", f"must be positive and finite, got {self.horizons_s}")
+        if not _positive(self.miss_threshold_m):
+            raise ConfigError("miss_threshold_m", f"must be positive and finite, got {self.miss_threshold_m}")
         if self.min_history_points < MIN_HISTORY_POINTS:
-            raise ValueError(f"min_history_points must be >= {MIN_HISTORY_POINTS}, got {self.min_history_points}")
+            raise ConfigError("min_history_points", f"must be >= {MIN_HISTORY_POINTS}, got {self.min_history_points}")
         if not 0 <= self.pipeline <= 8:
             raise UserError(f"--pipeline: must be in 0..8, got {self.pipeline}")
         if self.sample_select is not None and self.sample_select not in SAMPLE_SELECTS:
             raise UserError(f"--sample-select: must be one of {', '.join(SAMPLE_SELECTS)}, got {self.sample_select!r}")
         if not 0 <= self.wait_ready_s <= 3600:
             raise UserError(f"--wait-ready: must be in 0..3600 seconds, got {self.wait_ready_s}")
-        if self.snapshots < 0 or self.retries < 0 or self.backoff_s < 0:
-            raise ValueError("snapshots, retries and backoff_s must be >= 0")
-        if self.connect_timeout_s <= 0 or self.read_timeout_s <= 0:
-            raise ValueError("timeouts must be positive")
+        # Checked here, not only where SUMO starts: a bad seed must fail before the service is contacted.
+        if not 0 <= self.seed <= MAX_SEED:
+            raise ConfigError("seed", f"must be in 0..{MAX_SEED}, got {self.seed}")
+        for name in ("snapshots", "retries"):
+            if getattr(self, name) < 0:
+                raise ConfigError(name, f"must be >= 0, got {getattr(self, name)}")
+        if not (math.isfinite(self.backoff_s) and self.backoff_s >= 0):
+            raise ConfigError("backoff_s", f"must be >= 0 and finite, got {self.backoff_s}")
+        for name in ("connect_timeout_s", "read_timeout_s"):
+            if not _positive(getattr(self, name)):
+                raise ConfigError(name, f"must be a positive, finite number of seconds, got {getattr(self, name)}")
         if not self.service_url.startswith(("http://", "https://")):
             raise UserError(f"--service-url: expected http://HOST:PORT, got {self.service_url!r}")
 
@@ -253,6 +328,9 @@ def parse_seeds(seeds: str | None, first: int) -> tuple[int, ...]:
         raise UserError(f"--seeds: expected a count or a comma-separated list of integers, got {seeds!r}") from None
     if not out or len(set(out)) != len(out):
         raise UserError(f"--seeds: expected distinct seeds, got {seeds!r}")
+    bad = [s for s in out if not 0 <= s <= MAX_SEED]
+    if bad:
+        raise UserError(f"--seeds: seeds must be in 0..{MAX_SEED}, got {bad[0]} (from {seeds!r} and --seed {first})")
     return out
 
 
@@ -1324,11 +1402,13 @@ def run_cosim(config: CosimConfig, seeds: Sequence[int] | None = None, jobs: int
     """Run the co-simulation for every seed (``jobs`` processes at a time) and merge the results.
 
     Raises:
-        UserError: bad settings, an unreachable service, a model it does not serve.
+        UserError: bad settings, a user network's bad files (``check_source``), an unreachable service, a model it
+            does not serve.
     """
     seeds = tuple(seeds) if seeds else (config.seed,)
     if jobs < 1:
         raise UserError(f"--jobs: must be >= 1, got {jobs}")
+    check_source(config.source)
     wall0 = time.perf_counter()
     client, specs = connect(config)
     with client:

@@ -4,17 +4,50 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import typer
 
 from wagdat.errors import UserError
 
+if TYPE_CHECKING:
+    from sumo_scenarios.cosim import CosimConfig
 
-def _models(text: str) -> tuple[str, ...]:
-    names = tuple(m.strip() for m in text.split(",") if m.strip())
-    if not names:
-        raise UserError(f"--models: expected comma-separated model names, got {text!r}")
-    return names
+log = logging.getLogger(__name__)
+
+# The options of `cosim` and `demo` that set a CosimConfig field whose check raises a ConfigError (a ValueError
+# naming the field); the fields that name their option themselves (UserError) are not listed.
+OPTION_OF_FIELD = {
+    "seed": "--seed",
+    "snapshots": "--snapshots",
+    "retries": "--retries",
+    "read_timeout_s": "--timeout",
+}
+
+
+def names(text: str, option: str, what: str) -> tuple[str, ...]:
+    """``option``'s comma-separated ``what`` names; a ``UserError`` naming the option when there are none."""
+    found = tuple(m.strip() for m in text.split(",") if m.strip())
+    if not found:
+        raise UserError(f"{option}: expected comma-separated {what} names, got {text!r}")
+    return found
+
+
+def cosim_config(**fields: Any) -> CosimConfig:
+    """``CosimConfig(**fields)`` built from the command's options: an out-of-range setting is a ``UserError`` that
+    names the option (``--timeout``), not the field (``read_timeout_s``).
+
+    Only the construction is guarded: a ``ValueError`` later in the run is a bug, and keeps its traceback.
+    """
+    from sumo_scenarios.cosim import ConfigError, CosimConfig
+
+    try:
+        return CosimConfig(**fields)
+    except ConfigError as exc:
+        option = OPTION_OF_FIELD.get(exc.field)
+        if option is None:  # a field no option sets: the caller's mistake, not the user's
+            raise
+        raise UserError(f"{option}: {exc.problem}") from None
 
 
 def cosim(
@@ -58,14 +91,19 @@ def cosim(
     """
     # Imported here, as in the other command modules: every command would otherwise pay for torch, httpx and orjson
     # at start-up (1.3 s of `wagdat --help`), and need them installed.
-    from sumo_scenarios.cosim import HORIZONS_S, CosimConfig, NetworkSource, parse_seeds, run_cosim
-    from sumo_scenarios.cosim_report import write_report
+    from sumo_scenarios.cosim import HORIZONS_S, NetworkSource, parse_seeds, run_cosim
+    from sumo_scenarios.cosim_report import check_report_folder, nothing_scored, write_report
 
     logging.getLogger("httpx").setLevel(logging.WARNING)  # one INFO line per request otherwise
-    config = CosimConfig(
+    # Every option is checked here, before the service is contacted and SUMO started.
+    if scenario is not None:
+        from sumo_scenarios.scenarios import get_scenario
+
+        get_scenario(scenario)
+    config = cosim_config(
         source=NetworkSource(scenario=scenario, sumocfg=sumocfg, net_file=net_file, route_file=route_file),
         service_url=service_url,
-        models=_models(models),
+        models=names(models, "--models", "model"),
         num_samples=num_samples,
         duration_s=duration,
         warmup_s=warmup,
@@ -82,14 +120,16 @@ def cosim(
         sample_select=sample_select,
         progress=progress,
     )
-    if scenario is not None:
-        from sumo_scenarios.scenarios import get_scenario
-
-        get_scenario(scenario)
-    result = run_cosim(config, parse_seeds(seeds, seed), jobs)
+    run_seeds = parse_seeds(seeds, seed)
+    check_report_folder(out)  # creates nothing: a run that fails leaves no folder behind
+    # run_cosim checks --jobs and the user's network files before it contacts the service.
+    result = run_cosim(config, run_seeds, jobs)
     results = write_report(result, out)
     typer.echo((out / "table.md").read_text())
     typer.echo(f"wrote {out}/results.json, table.md and plots")
+    empty = nothing_scored(results)
+    if empty:
+        log.warning("%s: see the counts in %s/table.md", empty, out)
     if results["errors"]:
         raise UserError(f"seed(s) {', '.join(results['errors'])} failed: see {out}/results.json")
     if result.interrupted:
@@ -114,8 +154,8 @@ def demo(
     logging.getLogger("httpx").setLevel(logging.WARNING)
     _, summary = run_demo(
         out=out,
-        scenarios=_models(scenarios),
-        models=_models(models),
+        scenarios=names(scenarios, "--scenarios", "scenario"),
+        models=names(models, "--models", "model"),
         duration_s=duration,
         warmup_s=warmup,
         num_samples=num_samples,

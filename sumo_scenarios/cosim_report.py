@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from wagdat.errors import UserError
-from wagdat.io import atomic_write_bytes, atomic_write_json, atomic_write_text
+from wagdat.io import atomic_write_bytes, atomic_write_json, atomic_write_text, writable_folder
 
 log = logging.getLogger(__name__)
 
@@ -107,6 +107,9 @@ def format_table(results: dict[str, Any]) -> str:
     ]
     if results.get("interrupted"):
         lines += ["", "**Interrupted**: the figures cover the part that was simulated."]
+    empty = nothing_scored(results)
+    if empty:
+        lines += ["", f"**Nothing was scored**: {empty.removeprefix('nothing was scored: ')}."]
     gaps = results.get("service_gaps_s") or {}
     if gaps:
         spans = "; ".join(f"seed {s}: " + ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in g) for s, g in gaps.items())
@@ -219,6 +222,44 @@ def plot_snapshot(snapshot: dict[str, Any], lanes: list[np.ndarray], path: Path,
     fig.suptitle(title)
     atomic_write_bytes(path, _png(fig))
     plt.close(fig)
+
+
+REPORT_FILES = ("results.json", "table.md", "errors.png")
+
+
+def check_report_folder(out_dir: Path, option: str = "--out") -> None:
+    """Check, before a run, that ``write_report`` will be able to write into ``out_dir`` (not after minutes of
+    simulation). Nothing is created: the nearest existing folder on the way is checked for writing.
+
+    Raises:
+        UserError: naming ``option``: a file in the way, a folder that cannot be written, or a report file that is a
+            folder.
+    """
+    out_dir = Path(out_dir)
+    existing = out_dir
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    writable_folder(existing, option)
+    for name in REPORT_FILES:
+        if (out_dir / name).is_dir():
+            raise UserError(f"{option}: {out_dir / name} is a folder, where the report's {name} goes")
+
+
+def nothing_scored(results: dict[str, Any]) -> str | None:
+    """Why a run scored no prediction of any model (``None`` when it scored some, or was cut short)."""
+    if results.get("interrupted") or results.get("errors"):
+        return None  # the run's own messages say what happened
+    if any(d["counts"].get("scored", 0) for d in results["per_model"].values()):
+        return None
+    seen = results["counts"].get("vehicles_seen", 0)
+    requested = sum(d["counts"].get("requested", 0) for d in results["per_model"].values())
+    if seen == 0:
+        why = "no vehicle was on the network (does the demand depart any vehicle before the run ends?)"
+    elif requested == 0:
+        why = f"{seen} vehicle(s) were seen, but none during the predictions (after --warmup, for --duration)"
+    else:
+        why = f"{requested} prediction(s) were requested, but none could be scored against a real future"
+    return f"nothing was scored: {why}"
 
 
 def write_report(result: Any, out_dir: Path) -> dict[str, Any]:

@@ -17,10 +17,11 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from sumo_scenarios.cosim import CosimConfig, NetworkSource, ServiceClient, run_cosim
+from sumo_scenarios.cosim import NetworkSource, ServiceClient, run_cosim
 from sumo_scenarios.cosim_report import write_report
 from wagdat.errors import UserError
 from wagdat.io import atomic_write_text
@@ -162,8 +163,9 @@ def choose_models(wanted: Sequence[str], served: Sequence[str]) -> tuple[str, ..
     if not chosen:
         raise UserError(f"the service serves none of {', '.join(wanted)} nor {', '.join(FALLBACK_MODELS)}")
     log.warning(
-        "models %s are not served (no trained checkpoint in the model folder yet?): comparing %s instead",
+        "--models: %s not served (no such checkpoint in the model folder; the service holds %s): comparing %s instead",
         ", ".join(missing),
+        ", ".join(served),
         ", ".join(chosen),
     )
     return chosen
@@ -190,19 +192,47 @@ def run_demo(
 ) -> tuple[dict[str, Any], str]:
     """Serve, co-simulate each scenario, write ``out/<scenario>/`` reports and ``out/summary.md``.
 
+    Every option is checked before the service starts (it takes 10 s and writes ``out/service.log``).
+
     Returns:
         scenario name -> its ``results.json`` content, and the summary's text (the tables).
 
     Raises:
         UserError: a bad option, or the service failed to start.
     """
-    from sumo_scenarios.scenarios import get_scenario
+    from sumo_scenarios.cosim_commands import cosim_config
+    from sumo_scenarios.cosim_report import check_report_folder
+    from sumo_scenarios.scenarios import scenario_names
 
-    for name in scenarios:
-        get_scenario(name)
+    unknown = [name for name in scenarios if name not in scenario_names()]
+    if unknown:
+        raise UserError(
+            f"--scenarios: unknown scenario {', '.join(map(repr, unknown))} "
+            f"(expected one of: {', '.join(scenario_names())})"
+        )
+    if len(set(scenarios)) != len(scenarios):
+        raise UserError(f"--scenarios: a scenario is named twice in {','.join(scenarios)}")
     if model_dir is not None and not Path(model_dir).is_dir():
         raise UserError(f"--model-dir: {model_dir} is not a folder")
+    # The service's URL and the models it serves are known once it runs; everything else is checked now.
+    configs = [
+        cosim_config(
+            source=NetworkSource(scenario=name),
+            service_url="http://127.0.0.1",
+            models=tuple(models),
+            num_samples=num_samples,
+            duration_s=duration_s,
+            warmup_s=warmup_s,
+            seed=seed,
+            period_s=period_s,
+            progress=progress,
+        )
+        for name in scenarios
+    ]
     out = Path(out)
+    check_report_folder(out)
+    for name in scenarios:
+        check_report_folder(out / name)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     results: dict[str, Any] = {}
@@ -213,19 +243,9 @@ def run_demo(
         with ServiceClient(url) as client:
             served = list(client.models())
         chosen = choose_models(models, served)
-        for name in scenarios:
-            config = CosimConfig(
-                source=NetworkSource(scenario=name),
-                service_url=url,
-                models=chosen,
-                num_samples=num_samples,
-                duration_s=duration_s,
-                warmup_s=warmup_s,
-                seed=seed,
-                period_s=period_s,
-                progress=progress,
-            )
-            result = run_cosim(config)
+        for config in configs:
+            name = config.source.name
+            result = run_cosim(replace(config, service_url=url, models=chosen))
             results[name] = write_report(result, out / name)
             tables.append((out / name / "table.md").read_text())
             if result.interrupted:

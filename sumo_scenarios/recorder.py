@@ -28,6 +28,7 @@ from tqdm import tqdm
 
 from sumo_scenarios.convert import sumo_to_model
 from sumo_scenarios.scenarios import get_scenario
+from wagdat.data.files import input_file
 from wagdat.data.tracks import Tracks
 from wagdat.errors import UserError
 from wagdat.layout import AgentKind
@@ -52,7 +53,16 @@ _KIND_OF_VCLASS = {"bicycle": AgentKind.CYCLIST, "pedestrian": AgentKind.PEDESTR
 # net file that is not well-formed XML instead of raising
 _ROOTS = {"net": ("net",), "route": ("routes",), "sumocfg": ("configuration", "sumoConfiguration")}
 
+SUMO_MAX_SEED = 2**31 - 1  # SUMO parses --seed as a C int
+
 _active: SumoSimulation | None = None  # libsumo's one simulation in this process
+
+
+def check_seed(seed: int, option: str = "--seed") -> int:
+    """``seed`` if SUMO takes it (``0 <= seed <= SUMO_MAX_SEED``); a ``UserError`` naming ``option`` otherwise."""
+    if not 0 <= seed <= SUMO_MAX_SEED:
+        raise UserError(f"{option} must be in [0, {SUMO_MAX_SEED}] (SUMO's seed is a 32-bit integer), got {seed}")
+    return seed
 
 
 def _libsumo():
@@ -79,9 +89,8 @@ def check_xml(path: str | os.PathLike, what: str) -> Path:
     Raises:
         UserError: naming the file and the problem.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise UserError(f"{path}: {what} file not found")
+    path = input_file(path, f"{what} file")
+    edges = 0
     try:
         for _event, elem in ET.iterparse(path, events=("start",)):
             if elem.tag not in _ROOTS[what]:
@@ -89,9 +98,12 @@ def check_xml(path: str | os.PathLike, what: str) -> Path:
             break
         # parse the rest too: a truncated file must fail here, not inside SUMO
         for _event, elem in ET.iterparse(path, events=("end",)):
+            edges += elem.tag == "edge"
             elem.clear()
     except ET.ParseError as exc:
         raise UserError(f"{path}: malformed XML ({exc})") from None
+    if what == "net" and edges == 0:  # else SUMO blames the route file for naming edges the net lacks
+        raise UserError(f"{path}: the SUMO net has no edges")
     return path.resolve()
 
 
@@ -150,14 +162,23 @@ class SimulationSpec:
 
 
 def _error_text(*log_paths: Path) -> str:
-    """The last few "Error: ..." lines of SUMO's logs."""
-    errors = []
+    """The last few "Error: ..." messages of SUMO's logs, each on one line: SUMO continues a message on indented
+    lines ("Error: While processing option 'seed':" then " '99999999999' is not a valid integer.")."""
+    errors: list[str] = []
     for path in log_paths:
         try:
             lines = path.read_text(errors="replace").splitlines()
         except OSError:
             continue
-        errors += [ln.strip() for ln in lines if ln.startswith("Error")]
+        continuing = False
+        for ln in lines:
+            if ln.startswith("Error"):
+                errors.append(ln.strip())
+                continuing = True
+            elif continuing and ln[:1].isspace() and ln.strip():
+                errors[-1] += " " + ln.strip()
+            else:
+                continuing = False
     return " | ".join(dict.fromkeys(errors[-3:]))
 
 
@@ -204,6 +225,7 @@ class SumoSimulation:
 
     def _fail(self, exc: Exception, what: str) -> UserError:
         detail = _error_text(self._log_path, self._log_path.with_suffix(".stderr")) or str(exc)
+        detail = " ".join(detail.split())  # one line: libsumo's own messages span several
         self.close()
         path = self.spec.sumocfg or self.spec.route_file or self.spec.net_file or self.spec.scenario
         return UserError(f"{path}: SUMO {what} failed: {detail}")
@@ -265,6 +287,7 @@ def start_simulation(spec: SimulationSpec) -> SumoSimulation:
     global _active
     if _active is not None:
         raise RuntimeError("a libsumo simulation is already running in this process (libsumo allows one)")
+    check_seed(spec.seed)
     ls = _libsumo()
     tmp = tempfile.TemporaryDirectory(prefix="wagdat-sumo-")
     try:

@@ -110,16 +110,16 @@ def scenario_names() -> tuple[str, ...]:
     return tuple(SCENARIOS)
 
 
-def get_scenario(name: str) -> Scenario:
-    """The scenario called ``name``; a ``UserError`` listing the valid names otherwise."""
+def get_scenario(name: str, option: str = "--scenario") -> Scenario:
+    """The scenario called ``name``; a ``UserError`` naming ``option`` and listing the valid names otherwise."""
     try:
         return SCENARIOS[name]
     except KeyError:
-        raise UserError(f"--scenario: unknown scenario {name!r} (expected one of: {', '.join(SCENARIOS)})") from None
+        raise UserError(f"{option}: unknown scenario {name!r} (expected one of: {', '.join(SCENARIOS)})") from None
 
 
-def resolve_names(name: str) -> tuple[str, ...]:
-    """``"all"`` -> every scenario name; otherwise the one (validated) name."""
+def resolve_names(name: str, option: str = "--scenario") -> tuple[str, ...]:
+    """``"all"`` -> every scenario name; otherwise the one (validated) name, an error naming ``option`` if unknown."""
     if name == "all":
         return scenario_names()
-    return (get_scenario(name).name,)
+    return (get_scenario(name, option).name,)

@@ -28,7 +28,7 @@ from typing import Any
 
 import torch
 
-from wagdat.config import SAMPLE_NOISES, SAMPLE_ORDERS, SAMPLE_SELECTS
+from wagdat.config import CANDIDATES_RANGE, SAMPLE_NOISES, SAMPLE_ORDERS, SAMPLE_SELECTS
 from wagdat.errors import UserError
 from wagdat.io import atomic_write_bytes
 from wagdat.predictor import Predictor
@@ -82,9 +82,11 @@ def content_hash(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()[:12]
 
 
-def _load_failure(exc: Exception) -> str:
+def load_failure(exc: Exception) -> str:
     """One line for why ``torch.load`` failed: its weights-only unpickler's own reason rather than the paragraphs
     around it (which advise ``weights_only=False``, which a service must not do with a file it did not write)."""
+    if isinstance(exc, EOFError | OSError) or not str(exc).strip():  # torch's reading of a cut-off file
+        return f"the file ends early or is damaged: empty or truncated? ({type(exc).__name__}: {str(exc)[:80]})"
     lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
     marker = "WeightsUnpickler error:"
     for i, line in enumerate(lines):
@@ -98,13 +100,15 @@ def _load_failure(exc: Exception) -> str:
 def read_checkpoint(path: str | os.PathLike) -> tuple[dict[str, Any], str]:
     """Load the raw checkpoint dict and its content hash; ``UserError`` names the file and the problem."""
     path = Path(path)
+    if path.is_dir():
+        raise UserError(f"{path}: is a folder, expected a checkpoint file (.pt)")
     if not path.is_file():
         raise UserError(f"{path}: checkpoint not found")
     data = path.read_bytes()
     try:
         payload = torch.load(io.BytesIO(data), map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises many types for truncated or foreign files
-        raise UserError(f"{path}: not a readable checkpoint ({_load_failure(exc)})") from None
+        raise UserError(f"{path}: not a readable checkpoint ({load_failure(exc)})") from None
     if not isinstance(payload, dict) or "format_version" not in payload:
         raise UserError(f"{path}: not a wagdat checkpoint (no format_version)")
     if payload["format_version"] not in READABLE_FORMAT_VERSIONS:
@@ -148,7 +152,18 @@ def build_model(
         model = cls.from_config(config, extra)
         model.load_state_dict(state_dict)
     except (UserError, KeyError, TypeError, ValueError, RuntimeError) as exc:
-        raise UserError(f"{path}: checkpoint does not match model {name!r} ({exc})") from None
+        first = " ".join(str(exc).split())  # one line: torch's mismatch report spans several
+        raise UserError(f"{path}: checkpoint does not match model {name!r} ({first[:300]})") from None
+    bad = [
+        key
+        for key, value in state_dict.items()
+        if isinstance(value, torch.Tensor) and value.is_floating_point() and not bool(torch.isfinite(value).all())
+    ]
+    if bad:
+        raise UserError(
+            f"{path}: {len(bad)} weight tensor(s) hold NaN or infinity ({', '.join(bad[:3])}"
+            f"{', ...' if len(bad) > 3 else ''}): a run that diverged?"
+        )
     return model
 
 
@@ -187,6 +202,9 @@ def set_sampling(
     ):
         if value is not None and value not in choices:
             raise UserError(f"{flag}: must be one of {', '.join(choices)}, got {value!r}")
+    low, high = CANDIDATES_RANGE
+    if candidates is not None and not low <= candidates <= high:  # NaN fails too
+        raise UserError(f"--candidates: prior draws per kept sample, in [{low:g}, {high:g}], got {candidates!r}")
     payload, version = read_checkpoint(source)
     if payload["predictor"] != "wagdat":
         raise UserError(f"{source}: a {payload['predictor']!r} checkpoint; sample selection is Social-WaGDAT's")

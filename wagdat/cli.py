@@ -2,7 +2,8 @@
 
 Each package keeps its commands next to its code in a ``commands`` module with a
 ``register(app, groups)`` function; this module only builds the groups and wires them, so that adding a
-command never means editing a central list of options.
+command never means editing a central list of options. ``main`` prints a ``UserError``, or an ``OSError`` on a
+path (a read-only folder, a file where a folder goes), as one ``error:`` line and exits 2.
 """
 
 from __future__ import annotations
@@ -53,6 +54,12 @@ def main(argv: list[str] | None = None) -> None:
         app(args=argv, standalone_mode=True)
     except UserError as exc:
         typer.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+    except OSError as exc:  # a path the system refused (read-only, a file where a folder goes...): name it
+        if exc.filename is None:
+            raise
+        where = exc.filename if exc.filename2 is None else exc.filename2  # a rename's destination, not its temp file
+        typer.echo(f"error: {where}: {exc.strerror or exc}", err=True)
         sys.exit(2)
 
 

@@ -31,7 +31,7 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
         candidates: float | None = typer.Option(
             None,
             "--candidates",
-            help="Prior draws per kept sample for kmeans and kmedoids (default: keep the stored value, 2).",
+            help="Prior draws per kept sample for kmeans and kmedoids, 1 to 4 (default: keep the stored value).",
         ),
         order: str | None = typer.Option(
             None,
@@ -43,8 +43,8 @@ def register(app: typer.Typer, groups: dict[str, typer.Typer]) -> None:
             None,
             "--noise",
             help="random (independent prior draws), sobol (a scrambled Sobol' set per agent: the draws cover "
-            "the prior evenly) or quantile (Sobol' with a fixed design along each agent's principal latent axis); "
-            "default: keep.",
+            "the prior evenly), quantile (Sobol' with a fixed design along each agent's principal latent axis) or "
+            "lattice (that design on the two most sensitive axes, paired by a rank-1 lattice); default: keep.",
         ),
     ) -> None:
         """Set latent.sample_select / sample_candidates / sample_order / sample_noise of a trained model; the

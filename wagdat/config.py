@@ -38,6 +38,7 @@ SAMPLE_ORDERS: tuple[SampleOrder, ...] = ("draw", "progress")
 # Where the prior draws' standard-normal noise comes from (LatentConfig.sample_noise).
 SampleNoise = Literal["random", "sobol", "quantile", "lattice"]
 SAMPLE_NOISES: tuple[SampleNoise, ...] = ("random", "sobol", "quantile", "lattice")
+CANDIDATES_RANGE = (1.0, 4.0)  # latent.sample_candidates: prior draws per kept sample
 VarietyNoise = Literal["random", "sobol", "quantile"]  # training's variety samples (loss.variety_noise)
 VARIETY_NOISES: tuple[VarietyNoise, ...] = ("random", "sobol", "quantile")
 VARIANTS: tuple[str, ...] = ("T", "T+C", "T+C-noatt", "T+C+K", "T+C+K-noatt")
@@ -263,8 +264,9 @@ class LatentConfig:
         _choice("latent.sample_select", self.sample_select, SAMPLE_SELECTS)
         if isinstance(self.sample_candidates, bool) or not isinstance(self.sample_candidates, int | float):
             raise ValueError(f"latent.sample_candidates must be a number, got {self.sample_candidates!r}")
-        if not 1.0 <= self.sample_candidates <= 4.0:
-            raise ValueError(f"latent.sample_candidates must be in [1, 4], got {self.sample_candidates!r}")
+        if not CANDIDATES_RANGE[0] <= self.sample_candidates <= CANDIDATES_RANGE[1]:
+            low, high = CANDIDATES_RANGE
+            raise ValueError(f"latent.sample_candidates must be in [{low:g}, {high:g}], got {self.sample_candidates!r}")
         _choice("latent.sample_order", self.sample_order, SAMPLE_ORDERS)
         _choice("latent.sample_noise", self.sample_noise, SAMPLE_NOISES)
         if self.sample_noise in ("quantile", "lattice") and self.prior == "modes":

@@ -50,6 +50,8 @@ MISS_THRESHOLD_M = 2.0
 SAMPLE_METRICS = ("min_ade", "fde_of_best", "min_fde", "miss_rate", "kde_nll")
 MEAN_METRICS = ("min_ade", "fde_of_best")
 FULL_HORIZON_METRICS = ("cross_collision_rate", "kinematic_feasibility")
+MAX_K = 1000  # samples per agent: at K = 1000 a batch of 64 scenes x 64 agents x 10 steps holds 0.7 GB of samples
+MAX_SEED = 2**63 - 1  # torch.Generator.manual_seed takes a 64-bit integer
 
 
 @dataclass(frozen=True)
@@ -58,8 +60,8 @@ class EvalSettings:
 
     Attributes:
         split: the split to score (``test`` normally).
-        k: samples per agent of the sampled figures (K of minADE_K).
-        seed: seeds every predictor's generator.
+        k: samples per agent of the sampled figures (K of minADE_K), 2 to ``MAX_K``.
+        seed: seeds every predictor's generator, 0 to ``MAX_SEED``.
         seeds: sample every model this many times, with generators seeded from ``seed``, ``seed + 1``...; the
             sampled figures are their means (each run scores the same agents), and ``results.json`` lists each
             run's minADE_K per horizon (``minADE_K_by_seed``) to show the spread. 1: one run (as before: ``seeds =
@@ -93,6 +95,10 @@ class EvalSettings:
             raise ValueError(f"--max-scenes must be >= 0, got {self.max_scenes}")
         if self.k < 2:
             raise ValueError(f"-k must be >= 2 (KDE-NLL needs two samples), got {self.k}")
+        if self.k > MAX_K:
+            raise ValueError(f"-k must be <= {MAX_K} (the samples of a batch are held in memory at once), got {self.k}")
+        if not 0 <= self.seed <= MAX_SEED:
+            raise ValueError(f"--seed must be in [0, 2**63 - 1], got {self.seed}")
         if self.seeds < 1:
             raise ValueError(f"--seeds must be >= 1, got {self.seeds}")
         if self.batch_size < 1:
@@ -276,7 +282,7 @@ def evaluate(
         if key not in collators:
             collators[key] = make_collator(data.maps, key or DataSettings(), use_context=key is not None)
     generators = {  # on the CPU whatever the device: predictors draw there (wagdat.predictor.Randomness)
-        e.label: [torch.Generator().manual_seed((settings.seed + r) * 1000 + i) for r in range(settings.seeds)]
+        e.label: [torch.Generator().manual_seed(_generator_seed(settings.seed + r, i)) for r in range(settings.seeds)]
         for i, e in enumerate(entries)
     }
 
@@ -351,6 +357,12 @@ def evaluate(
     atomic_write_text(out_dir / "table.md", table)
     atomic_write_json(out_dir / "results.json", report)  # last: its presence means the run finished
     return report
+
+
+def _generator_seed(seed: int, predictor: int) -> int:
+    """The seed of predictor number ``predictor``'s generator for run seed ``seed``: ``seed * 1000 + predictor``
+    (as ever), wrapped to the 64 bits ``manual_seed`` takes, so that a large ``--seed`` cannot overflow it."""
+    return (seed * 1000 + predictor) % 2**64
 
 
 def _single_process():  # type: ignore[no-untyped-def]

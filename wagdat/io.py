@@ -16,6 +16,8 @@ from typing import IO, Any
 
 import numpy as np
 
+from wagdat.errors import UserError
+
 
 @contextlib.contextmanager
 def atomic_open(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[Any]]:
@@ -59,3 +61,22 @@ def atomic_savez(path: str | os.PathLike, arrays: dict[str, np.ndarray], compres
     buf = io.BytesIO()
     (np.savez_compressed if compressed else np.savez)(buf, **arrays)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def writable_folder(path: str | os.PathLike, option: str) -> Path:
+    """Check that ``path`` is, or can be made, a folder this process writes in, leaving nothing behind: a
+    ``UserError`` naming ``option`` if it (or the nearest existing folder above it) is a file or cannot be written
+    (tried with a temporary file, then removed)."""
+    path = Path(path)
+    probe = path
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        where = path if probe == path else f"{probe} (above {path})"
+        raise UserError(f"{option}: {where} exists and is not a folder")
+    try:
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        raise UserError(f"{option}: cannot write in {probe} ({exc.strerror or exc})") from None
+    return path

@@ -171,6 +171,8 @@ def train_folds(
     """Train every (fold, model) pair not yet done; returns ``{"runs": [...], "failed": [...]}``."""
     if jobs < 1 or threads < 1:
         raise UserError(f"--jobs and --threads must be >= 1, got {jobs}, {threads}")
+    if device not in ("auto", "cpu", "cuda"):  # before converting the data: each run would fail on it
+        raise UserError(f"--device: expected auto, cpu or cuda, got {device!r}")
     for m in models:
         config_path(m)
     ensure_dataset(root, data_dir, folds)
@@ -226,6 +228,10 @@ def evaluate_folds(
     """Evaluate each fold's test scene; write ``out/FOLD/`` (the evaluator's own outputs), results.json, table.md."""
     from wagdat.evaluate import EvalSettings, evaluate
 
+    try:  # the options' errors before any fold is scored
+        EvalSettings(k=K, seed=seed, batch_size=batch_size, no_context=True, device=device)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     report: dict[str, Any] = {"folds": {}, "k": K, "models": [*models, *baselines]}
     for fold in folds:
         checkpoints = []

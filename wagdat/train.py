@@ -39,10 +39,10 @@ from torch import Tensor, nn
 from tqdm import tqdm
 
 from wagdat import metrics
-from wagdat.checkpoint import read_checkpoint, save_model
+from wagdat.checkpoint import load_failure, read_checkpoint, save_model
 from wagdat.data.batch import SceneBatch
 from wagdat.errors import UserError
-from wagdat.io import atomic_write_bytes, atomic_write_json
+from wagdat.io import atomic_write_bytes, atomic_write_json, writable_folder
 from wagdat.registry import model_class
 
 logger = logging.getLogger(__name__)
@@ -80,6 +80,10 @@ class ModelSection:
 def _is_number(value: Any) -> bool:
     """A finite int or float, not a bool."""
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+MAX_SEED = 2**32 - 1
+MAX_THREADS = 256
 
 
 @dataclass(frozen=True)
@@ -210,6 +214,10 @@ class TrainSettings:
         for name in non_negative:
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name}: must be >= 0, got {getattr(self, name)!r}")
+        if self.seed > MAX_SEED:
+            raise ValueError(f"seed: must be at most 2**32 - 1 (numpy's seeds), got {self.seed!r}")
+        if self.threads > MAX_THREADS:  # torch.set_num_threads(100000) crashes the process
+            raise ValueError(f"threads: must be at most {MAX_THREADS}, got {self.threads!r}")
         if not 0.0 <= self.context_dropout < 1.0:
             raise ValueError(f"context_dropout: must be in [0, 1), got {self.context_dropout!r}")
 
@@ -675,7 +683,7 @@ def _load_train_state(path: Path) -> dict[str, Any]:
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises many types for a truncated or foreign file
-        raise UserError(f"{path}: unreadable training state ({type(exc).__name__}: {exc})") from None
+        raise UserError(f"{path}: unreadable training state ({load_failure(exc)})") from None
     if not isinstance(state, dict) or state.get("version") != TRAIN_STATE_VERSION:
         raise UserError(f"{path}: not a wagdat training state (version {TRAIN_STATE_VERSION} expected)")
     return state
@@ -948,6 +956,7 @@ def train(
     config = config.replace_train(epochs=epochs, seed=seed, threads=threads, max_train_minutes=max_train_minutes)
     settings = config.train
     cls = model_class(config.model.name)  # UserError for an unknown name, before any heavy work
+    writable_folder(out_dir, "--out")  # before an epoch of training, not after
 
     data = open_dataset(dataset_dir)
     train_split = data.split("train")

@@ -14,9 +14,11 @@ def scenarios_heldout(
     name: str = typer.Option("town", "--name", help="The held-out network (town)."),
     seed: int = typer.Option(201, "--seed", help="Seed of the routes (departure times, vehicle types) and of SUMO."),
     minutes: float = typer.Option(
-        12.0, "--minutes", help="Simulated minutes of departures: cover warm-up + recording (10 min + 90 s: 11.5)."
+        12.0,
+        "--minutes",
+        help="Simulated minutes of departures, at most 1440: cover warm-up + recording (10 min + 90 s: 11.5).",
     ),
-    scale: float = typer.Option(1.0, "--scale", help="Multiplies every flow's rate."),
+    scale: float = typer.Option(1.0, "--scale", help="Multiplies every flow's rate (> 0)."),
     check: bool = typer.Option(
         False, "--check", help="Only compare the checked-in net with a fresh netconvert build; exit 1 on a diff."
     ),

@@ -16,19 +16,22 @@ turning traffic between junctions, right-before-left rules or vehicles queueing 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import logging
 from dataclasses import dataclass
 from pathlib import Path
 
 from sumo_scenarios.build import netconvert_bytes, strip_header
-from sumo_scenarios.demand import DemandSpec, Flow, write_route_file
+from sumo_scenarios.demand import DemandSpec, Flow, route_file_text
+from sumo_scenarios.recorder import check_seed
 from wagdat.errors import UserError
-from wagdat.io import atomic_write_bytes, atomic_write_text
+from wagdat.io import atomic_write_bytes
 
 logger = logging.getLogger(__name__)
 
 HELDOUT_DIR = Path(__file__).resolve().parent
+MAX_MINUTES = 24 * 60.0  # of departures: a day; more is a typo (1e9 minutes would take hours and all the memory)
 
 # SUMO's step and continuous lane changes, as the recorder runs them (sumo_scenarios.recorder defaults)
 _SUMOCFG_STEP_LENGTH = 0.1  # s
@@ -176,25 +179,44 @@ def write_heldout(
         ``{"net": ..., "route": ..., "sumocfg": ...}`` paths.
 
     Raises:
-        UserError: unknown name, negative seed, non-positive minutes or negative scale.
+        UserError: unknown name, a seed SUMO does not take, minutes not in (0, ``MAX_MINUTES``], a scale not
+            positive, or an output that cannot be written (then nothing of it is left in ``out_dir``).
     """
     network = get_heldout(name)
-    if seed < 0:
-        raise UserError(f"--seed must be >= 0, got {seed}")
-    if not minutes > 0:
-        raise UserError(f"--minutes must be positive, got {minutes:g}")
-    if not scale >= 0:
-        raise UserError(f"--scale must be >= 0, got {scale:g}")
+    check_seed(seed)
+    if not 0 < minutes <= MAX_MINUTES:
+        raise UserError(f"--minutes must be in (0, {MAX_MINUTES:g}] (24 h of departures), got {minutes:g}")
+    if not scale > 0:
+        raise UserError(f"--scale must be > 0 (0 departs no vehicle), got {scale:g}")
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"--out: {out_dir} exists and is not a folder")
     demand = dataclasses.replace(network.demand, scale=scale)
     duration_s = minutes * 60.0
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = {"net": out_dir / f"{name}.net.xml", "route": out_dir / f"{name}.rou.xml"}
-    paths["sumocfg"] = out_dir / f"{name}.sumocfg"
-    atomic_write_bytes(paths["net"], network.net_file.read_bytes())
-    write_route_file(demand, network.net_file, seed, duration_s, paths["route"])
-    atomic_write_text(paths["sumocfg"], sumocfg_text(name, seed, duration_s))
+    # every file's content first, so that a failure (a bad argument, no memory) leaves no partial network behind
+    route_text = route_file_text(demand, network.net_file, seed, duration_s)
+    if "<vehicle " not in route_text:
+        raise UserError(f"--minutes {minutes:g} x --scale {scale:g}: no vehicle departs; raise either")
+    contents = {
+        "net": (out_dir / f"{name}.net.xml", network.net_file.read_bytes()),
+        "route": (out_dir / f"{name}.rou.xml", route_text.encode("utf-8")),
+        "sumocfg": (out_dir / f"{name}.sumocfg", sumocfg_text(name, seed, duration_s).encode("utf-8")),
+    }
+    made = not out_dir.exists()
+    written: list[Path] = []
+    try:
+        for path, data in contents.values():
+            atomic_write_bytes(path, data)
+            written.append(path)
+    except BaseException as exc:
+        for path in written:
+            path.unlink(missing_ok=True)
+        if made:
+            with contextlib.suppress(OSError):
+                out_dir.rmdir()
+        if isinstance(exc, OSError):
+            raise UserError(f"--out: cannot write in {out_dir} ({exc.strerror or exc})") from None
+        raise
+    paths = {what: path for what, (path, _data) in contents.items()}
     logger.info("wrote %s", ", ".join(str(p) for p in paths.values()))
     return paths

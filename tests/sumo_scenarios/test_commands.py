@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from sumo_scenarios.commands import _departures
+from sumo_scenarios.heldout import get_heldout
 from wagdat.cli import main
 from wagdat.data.tracks import load_tracks
 
@@ -64,6 +67,79 @@ def test_data_sumo_end_to_end(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert _run(["data", "plot", "--dataset", str(out), "--out", str(plots)]) == 0
     png = plots / "roundabout.png"
     assert png.is_file() and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _data_sumo(out: Path, *argv: str) -> list[str]:
+    return ["data", "sumo", *argv, "--minutes", "0.5", "--warmup", "5", "--out", str(out)]
+
+
+def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: "), err
+    return err[0]
+
+
+def test_scenarios_build_names_its_own_option(capsys: pytest.CaptureFixture[str]) -> None:
+    assert _run(["scenarios", "build", "--name", "mars", "--check"]) == 2
+    assert _one_error_line(capsys).startswith("error: --name: unknown scenario 'mars'")
+
+
+def test_data_sumo_checks_seed_and_history_before_simulating(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "ds"
+    assert _run(_data_sumo(out, "--scenario", "roundabout", "--seed", "99999999999")) == 2
+    assert "--seed must be in [0, 2147483647]" in _one_error_line(capsys)
+    assert _run(_data_sumo(out, "--scenario", "roundabout", "--seed", "2147483647", "--seeds", "2")) == 2
+    assert "--seed + --seeds - 1 must be in" in _one_error_line(capsys)
+    assert _run(_data_sumo(out, "--scenario", "roundabout", "--history-steps", "100000")) == 2
+    assert "--history-steps: at most 110" in _one_error_line(capsys)
+    assert not out.exists()
+
+
+def test_data_sumo_refuses_a_route_file_without_vehicles_and_a_net_file_folder(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "ds"
+    net = get_heldout("town").net_file
+    routes = tmp_path / "none.rou.xml"
+    routes.write_text('<routes><vType id="car"/><route id="r" edges="in_W0"/></routes>\n')
+    assert _run(_data_sumo(out, "--net-file", str(net), "--route-file", str(routes))) == 2
+    assert f"{routes}: no <vehicle>, <trip> or <flow>" in _one_error_line(capsys)
+    assert _run(_data_sumo(out, "--net-file", str(tmp_path), "--route-file", str(routes))) == 2
+    assert _one_error_line(capsys) == f"error: {tmp_path}: is a folder, expected a net file"
+    assert not out.exists()
+
+
+def test_departures_count_and_last_time(tmp_path: Path) -> None:
+    routes = tmp_path / "r.rou.xml"
+    routes.write_text(
+        '<routes><vehicle id="a" route="r" depart="12.5"/><trip id="b" depart="triggered"/>'
+        '<flow id="c" route="r" begin="0" end="40" period="2"/></routes>'
+    )
+    assert _departures(routes) == (3, 40.0)
+    routes.write_text('<routes><flow id="c" route="r" begin="0" period="2"/></routes>')  # SUMO runs it on
+    assert _departures(routes) == (1, math.inf)
+    routes.write_text('<routes><vType id="car"/></routes>')
+    assert _departures(routes) == (0, None)
+
+
+@pytest.mark.sumo
+def test_data_sumo_that_fails_after_start_up_leaves_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "ds"
+    net = get_heldout("town").net_file
+    bad = tmp_path / "bad.rou.xml"  # SUMO refuses it in the worker, after OUT/tracks/ was made
+    bad.write_text('<routes><route id="r" edges="nope"/><vehicle id="v" route="r" depart="0"/></routes>\n')
+    assert _run(_data_sumo(out, "--net-file", str(net), "--route-file", str(bad))) == 2
+    assert f"{bad}: SUMO start failed" in capsys.readouterr().err
+    assert not out.exists()
+    # one vehicle that has left long before the recording starts: no tracks, so no dataset of 0 scenes
+    early = tmp_path / "early.rou.xml"
+    early.write_text('<routes><route id="r" edges="in_W0"/><vehicle id="v" route="r" depart="0"/></routes>\n')
+    argv = ["data", "sumo", "--net-file", str(net), "--route-file", str(early), "--minutes", "0.5"]
+    assert _run([*argv, "--warmup", "120", "--out", str(out)]) == 2
+    assert f"{early}: no vehicle was in the network while recording" in capsys.readouterr().err
+    assert not out.exists()
 
 
 def test_plot_missing_dataset_is_user_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

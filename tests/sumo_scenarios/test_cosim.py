@@ -25,6 +25,7 @@ import pytest
 import torch
 
 from sumo_scenarios.cosim import (
+    ConfigError,
     CosimConfig,
     HorizonSums,
     ModelScores,
@@ -39,7 +40,8 @@ from sumo_scenarios.cosim import (
     steps_of,
     used_selection,
 )
-from sumo_scenarios.cosim_report import format_table, write_report
+from sumo_scenarios.cosim_commands import cosim_config
+from sumo_scenarios.cosim_report import format_table, nothing_scored, write_report
 from sumo_scenarios.demo import choose_models, free_port, serve
 from wagdat.client import ModelSpec, ServiceClient
 from wagdat.errors import UserError
@@ -95,6 +97,124 @@ def test_config_validation() -> None:
     for bad in (-1.0, 3601.0):
         with pytest.raises(UserError, match="--wait-ready: must be in 0..3600"):
             CosimConfig(source=src, wait_ready_s=bad)
+
+
+def test_config_rejects_nan_and_inf() -> None:
+    src = NetworkSource(scenario="roundabout")
+    for field, option in (("duration_s", "--duration"), ("warmup_s", "--warmup"), ("period_s", "--period")):
+        for bad in (math.nan, math.inf):
+            with pytest.raises(UserError, match=f"^{option}: must be"):
+                CosimConfig(source=src, **{field: bad})
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ConfigError, match="read_timeout_s: must be a positive, finite number") as exc:
+            CosimConfig(source=src, read_timeout_s=bad)
+        assert exc.value.field == "read_timeout_s" and not isinstance(exc.value, UserError)
+
+
+def test_a_setting_no_option_sets_stays_a_value_error() -> None:
+    """Only the fields an option sets become user errors: a caller's bad ``miss_threshold_m`` is a bug."""
+    with pytest.raises(ConfigError, match="miss_threshold_m") as exc:
+        cosim_config(source=NetworkSource(scenario="roundabout"), miss_threshold_m=0.0)
+    assert not isinstance(exc.value, UserError)
+
+
+def _cli(capsys: pytest.CaptureFixture[str], *args: str) -> tuple[int, str]:
+    """``wagdat ARGS...`` in this process: its exit code and its stderr."""
+    from wagdat.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(list(args))
+    return int(exc.value.code or 0), capsys.readouterr().err
+
+
+# Nothing listens on port 1: a check that let a bad option through would fail on the service instead.
+_NO_SERVICE = ("--models", "cvm", "--service-url", "http://127.0.0.1:1", "--no-progress")
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (("--duration", "nan"), "--duration: must be positive and finite, got nan"),
+        (("--duration", "inf"), "--duration: must be positive and finite, got inf"),
+        (("--warmup", "nan"), "--warmup: must be >= 0 and finite, got nan"),
+        (("--period", "inf"), "--period: must be positive and finite, got inf"),
+        (("--seed", "-1"), "--seed: must be in 0..2147483647, got -1"),
+        (("--seed", "2147483648"), "--seed: must be in 0..2147483647, got 2147483648"),
+        (("--seeds", "1,-2"), "--seeds: seeds must be in 0..2147483647, got -2"),
+        (("--retries", "-1"), "--retries: must be >= 0, got -1"),
+        (("--snapshots", "-1"), "--snapshots: must be >= 0, got -1"),
+        (("--timeout", "0"), "--timeout: must be a positive, finite number of seconds, got 0.0"),
+        (("--timeout", "-1"), "--timeout: must be a positive, finite number of seconds, got -1.0"),
+        (("--timeout", "nan"), "--timeout: must be a positive, finite number of seconds, got nan"),
+    ],
+)
+def test_cosim_options_fail_with_one_line_naming_the_option(
+    args: tuple[str, ...], message: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    code, err = _cli(capsys, "cosim", "--scenario", "roundabout", *_NO_SERVICE, "--out", str(out), *args)
+    assert code == 2
+    assert err.strip().splitlines()[-1].startswith(f"error: {message}")
+    assert "Traceback" not in err and not out.exists()
+
+
+def _routes(path: Path, body: str) -> Path:
+    path.write_text(f'<?xml version="1.0"?>\n<routes>{body}</routes>\n')
+    return path
+
+
+def test_cosim_rejects_a_route_file_that_departs_no_vehicle(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Else SUMO simulates an empty network and the run "succeeds" with a table of `-`."""
+    from sumo_scenarios.scenarios import get_scenario
+
+    net = get_scenario("roundabout").net_file
+    routes = _routes(tmp_path / "empty.rou.xml", '<vType id="car"/><route id="r" edges="x"/>')
+    code, err = _cli(capsys, "cosim", "--net-file", str(net), "--route-file", str(routes), *_NO_SERVICE)
+    assert code == 2
+    assert err.strip().splitlines()[-1] == (
+        f"error: --route-file {routes}: departs no vehicle (no <vehicle>, <trip> or <flow>): nothing to predict"
+    )
+    # one flow is enough to pass (and to reach the service, which is not there)
+    _routes(routes, '<vType id="car"/><flow id="f" from="a" to="b" begin="0" end="9" number="1"/>')
+    code, err = _cli(capsys, "cosim", "--net-file", str(net), "--route-file", str(routes), *_NO_SERVICE)
+    assert code == 2 and "error: --service-url" in err
+
+
+def test_cosim_blames_a_net_without_edges_not_the_route_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    net = tmp_path / "bare.net.xml"
+    net.write_text('<?xml version="1.0"?>\n<net version="1.20"><location netOffset="0.00,0.00"/></net>\n')
+    routes = _routes(
+        tmp_path / "r.rou.xml", '<route id="r" edges="in_W0 out_E0"/><vehicle id="v" route="r" depart="0"/>'
+    )
+    code, err = _cli(capsys, "cosim", "--net-file", str(net), "--route-file", str(routes), *_NO_SERVICE)
+    last = err.strip().splitlines()[-1]
+    assert code == 2 and last.startswith("error: ") and str(net) in last and "no edges" in last
+    assert str(routes) not in last
+
+
+def test_cosim_checks_out_before_the_run(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "a_file").write_text("x")
+    code, err = _cli(capsys, "cosim", "--scenario", "roundabout", *_NO_SERVICE, "--out", str(tmp_path / "a_file" / "o"))
+    assert (
+        code == 2 and err.strip().splitlines()[-1] == f"error: --out: {tmp_path / 'a_file'} exists and is not a folder"
+    )
+    (tmp_path / "out" / "results.json").mkdir(parents=True)
+    code, err = _cli(capsys, "cosim", "--scenario", "roundabout", *_NO_SERVICE, "--out", str(tmp_path / "out"))
+    assert code == 2 and "results.json is a folder" in err.strip().splitlines()[-1]
+
+
+def test_nothing_scored_says_why() -> None:
+    def results(seen: int, requested: int, scored: int, **extra) -> dict:
+        counts = {"requested": requested, "scored": scored}
+        return {"counts": {"vehicles_seen": seen}, "per_model": {"cvm": {"counts": counts}}, **extra}
+
+    assert nothing_scored(results(12, 40, 3)) is None
+    assert "no vehicle was on the network" in str(nothing_scored(results(0, 0, 0)))
+    assert "none during the predictions" in str(nothing_scored(results(5, 0, 0)))
+    assert "40 prediction(s) were requested" in str(nothing_scored(results(5, 40, 0)))
+    assert nothing_scored(results(0, 0, 0, interrupted=True)) is None  # Ctrl-C: the run says so itself
 
 
 def test_the_sample_selection_is_asked_only_of_models_that_offer_it() -> None:
@@ -526,6 +646,28 @@ def test_user_network_from_net_and_route_files(service: str, tmp_path: Path, mon
     # an unknown network is not sent to the service as if it had a context map for it
     assert sent and all("network" not in scene for p in sent for scene in p["scenes"])
     assert "minADE_3" in r.output
+
+
+@pytest.mark.sumo
+@pytest.mark.integration
+def test_a_run_that_scores_nothing_says_so(
+    service: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], caplog: pytest.LogCaptureFixture
+) -> None:
+    """Its one vehicle departs long after the predictions end: the report is written, with a warning why it is
+    empty (not an error: the run did what it was asked, and its counts are the facts a user needs)."""
+    from sumo_scenarios.scenarios import get_scenario
+
+    routes = _routes(
+        tmp_path / "late.rou.xml", '<flow id="f" begin="900" end="910" number="1" from="in_W" to="out_E"/>'
+    )
+    out = tmp_path / "out"
+    args = ["cosim", "--net-file", str(get_scenario("roundabout").net_file), "--route-file", str(routes)]
+    args += ["--service-url", service, "--models", "cvm", "--duration", "5", "--warmup", "5", "--out", str(out)]
+    with caplog.at_level("WARNING"):
+        code, _ = _cli(capsys, *args, "--no-progress")
+    assert code == 0
+    assert any(r.getMessage().startswith("nothing was scored: no vehicle was on the network") for r in caplog.records)
+    assert "**Nothing was scored**: no vehicle was on the network" in (out / "table.md").read_text()
 
 
 def test_requests_split_as_the_services_limits_need() -> None:

@@ -74,9 +74,41 @@ def test_routes_deterministic_per_seed(tmp_path: Path) -> None:
 def test_write_heldout_rejects_bad_arguments(tmp_path: Path) -> None:
     with pytest.raises(UserError, match="--minutes"):
         write_heldout(tmp_path / "x", minutes=0)
+    with pytest.raises(UserError, match=r"--minutes must be in \(0, 1440\]"):  # 1e9 would run for hours
+        write_heldout(tmp_path / "x", minutes=1e9)
     with pytest.raises(UserError, match="--seed"):
         write_heldout(tmp_path / "x", seed=-1)
+    with pytest.raises(UserError, match=r"--seed must be in \[0, 2147483647\]"):  # SUMO's seed is 32-bit
+        write_heldout(tmp_path / "x", seed=2**31)
+    for scale in (0.0, -1.0):
+        with pytest.raises(UserError, match="--scale must be > 0"):
+            write_heldout(tmp_path / "x", scale=scale)
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.sumo  # sumolib reads the net for the routes
+def test_failed_write_heldout_leaves_nothing(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import sumo_scenarios.heldout.network as network
+
+    calls = []
+
+    def write_then_fail(path: Path, data: bytes) -> None:
+        calls.append(path)
+        if len(calls) == 2:  # the net is written, the routes are not
+            raise OSError(30, "Read-only file system", str(path))
+        Path(path).parent.mkdir(parents=True, exist_ok=True)  # as wagdat.io.atomic_open does
+        Path(path).write_bytes(data)
+
+    monkeypatch.setattr(network, "atomic_write_bytes", write_then_fail)
+    with pytest.raises(UserError, match=r"^--out: cannot write in .*x \(Read-only file system\)$"):
+        write_heldout(tmp_path / "x", minutes=1)
+    assert [p.name for p in calls] == ["town.net.xml", "town.rou.xml"] and not (tmp_path / "x").exists()
+    (tmp_path / "y").mkdir()
+    (tmp_path / "y" / "mine.txt").write_text("kept")
+    calls.clear()
+    with pytest.raises(UserError):
+        write_heldout(tmp_path / "y", minutes=1)
+    assert sorted(p.name for p in (tmp_path / "y").iterdir()) == ["mine.txt"]  # a folder it did not make stays
 
 
 @pytest.mark.sumo

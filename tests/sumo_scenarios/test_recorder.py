@@ -11,8 +11,12 @@ import pytest
 from sumo_scenarios.convert import model_to_sumo
 from sumo_scenarios.recorder import (
     READ_METHODS,
+    SUMO_MAX_SEED,
     LiveReader,
     SimulationSpec,
+    _error_text,
+    check_seed,
+    check_xml,
     record,
     start_simulation,
 )
@@ -176,8 +180,9 @@ def test_missing_and_malformed_files_are_user_errors(tmp_path: Path) -> None:
         tmp_path / "wrong.rou.xml",
         '<routes><route id="r" edges="no_such_edge"/><vehicle id="v" route="r" depart="0"/></routes>',
     )
-    with pytest.raises(UserError, match="wrong.rou.xml: SUMO .* failed"):
+    with pytest.raises(UserError, match="wrong.rou.xml: SUMO .* failed") as info:
         record(net, 0.1, 0, route_file=wrong, warmup_s=1.0)
+    assert "\n" not in str(info.value)  # libsumo's message spans two lines; ours is one
     # a sumocfg naming a missing net: SUMO's own message is quoted
     cfg = _write(
         tmp_path / "x.sumocfg", '<configuration><input><net-file value="missing.net.xml"/></input></configuration>'
@@ -189,6 +194,35 @@ def test_missing_and_malformed_files_are_user_errors(tmp_path: Path) -> None:
         sim.step(10)
         assert sim.time == pytest.approx(1.0)
         assert isinstance(LiveReader().read().ids, tuple)
+
+
+def test_net_file_checks_name_a_folder_and_a_net_without_edges(tmp_path: Path) -> None:
+    with pytest.raises(UserError, match=r": is a folder, expected a net file$"):
+        check_xml(tmp_path, "net")
+    empty = _write(tmp_path / "e.net.xml", '<?xml version="1.0"?>\n<net version="1.20"><location/></net>\n')
+    with pytest.raises(UserError, match=r"e.net.xml: the SUMO net has no edges$"):
+        check_xml(empty, "net")
+    routes = _write(tmp_path / "r.rou.xml", "<routes/>")
+    assert check_xml(routes, "route") == routes.resolve()  # a route file needs no edges
+    # before SUMO, which would blame the route file for naming edges the net lacks
+    with pytest.raises(UserError, match="e.net.xml: the SUMO net has no edges"):
+        start_simulation(SimulationSpec(net_file=empty, route_file=routes))
+
+
+def test_seeds_sumo_cannot_take_are_refused_before_it_starts() -> None:
+    assert check_seed(SUMO_MAX_SEED) == 2**31 - 1
+    with pytest.raises(UserError, match=r"^--seed must be in \[0, 2147483647\] .*, got 2147483648$"):
+        start_simulation(SimulationSpec(scenario="roundabout", seed=2**31))  # SUMO would cut its own message off
+    with pytest.raises(UserError, match=r"^--first-seed must be in .*, got -1$"):
+        check_seed(-1, "--first-seed")
+
+
+def test_sumo_errors_keep_their_continuation_lines(tmp_path: Path) -> None:
+    log = _write(
+        tmp_path / "log",
+        "Warning: x\nError: While processing option 'seed':\n '99999999999' is not a valid integer.\nQuitting.\n",
+    )
+    assert _error_text(log) == "Error: While processing option 'seed': '99999999999' is not a valid integer."
 
 
 def test_one_simulation_per_process() -> None:

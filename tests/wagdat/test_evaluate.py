@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -12,10 +13,12 @@ import pytest
 import torch
 
 from tests.wagdat.test_train import make_dataset, run_cli, write_config
+from wagdat.data.scenes import SceneSet
 from wagdat.errors import UserError
 from wagdat.evaluate import (
     EvalSettings,
     _focus_agent,
+    _generator_seed,
     evaluate,
     format_table,
     horizons_for,
@@ -128,6 +131,60 @@ def test_evaluate_bad_inputs(trained: tuple[Path, Path], tmp_path: Path) -> None
     assert not (tmp_path / "o").exists()
     with pytest.raises(ValueError, match="-k"):
         EvalSettings(k=1)
+
+
+def test_settings_bound_k_and_seed(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert EvalSettings(k=1000, seed=2**63 - 1).k == 1000
+    with pytest.raises(ValueError, match=r"-k must be <= 1000"):
+        EvalSettings(k=1001)
+    for seed in (-1, 2**63):
+        with pytest.raises(ValueError, match=r"--seed must be in \[0, 2\*\*63 - 1\]"):
+            EvalSettings(seed=seed)
+    # the CLI turns them into one error line before it reads anything (the dataset here does not exist)
+    for option, value in (("-k", "100000000"), ("--seed", "99999999999999999999"), ("--seed", "-1")):
+        args = ["evaluate", "--dataset", str(tmp_path / "none"), "--out", str(tmp_path / "o"), "--baselines", "cvm"]
+        assert run_cli([*args, option, value]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"error: {option} must be") and "\n" not in err, err
+    assert not (tmp_path / "o").exists()
+
+
+def test_generator_seeds_keep_their_values_and_never_overflow() -> None:
+    assert _generator_seed(3, 2) == 3002  # the seeds every figure so far was drawn with
+    top = _generator_seed(2**63 - 1 + 5, 7)  # --seed 2**63 - 1 with --seeds 6
+    assert 0 <= top < 2**64 and torch.Generator().manual_seed(top).initial_seed() == top
+
+
+def _copy(dataset: Path, to: Path) -> Path:
+    shutil.copytree(dataset, to)
+    return to
+
+
+def test_evaluate_needs_only_the_scored_split(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    dataset = _copy(trained[0], tmp_path / "ds")
+    test = SceneSet.load(dataset / "test.npz")
+    SceneSet.empty(test.spec).save(dataset / "val.npz")
+    report = evaluate([], dataset, tmp_path / "o", ["cvm"], EvalSettings(k=4, plot_scenes=0))
+    assert report["counts"]["all"]["scenes"] == len(test)
+    with pytest.raises(UserError, match="val.npz: split 'val' holds no scenes"):
+        evaluate([], dataset, tmp_path / "o2", ["cvm"], EvalSettings(split="val", k=4, plot_scenes=0))
+
+
+def test_evaluate_refuses_a_damaged_dataset(trained: tuple[Path, Path], tmp_path: Path) -> None:
+    dataset = _copy(trained[0], tmp_path / "ds")
+    data = (dataset / "test.npz").read_bytes()
+    (dataset / "test.npz").write_bytes(data[: len(data) // 2])
+    with pytest.raises(UserError, match=r"test.npz: not a readable \.npz \(truncated or empty\?\)"):
+        evaluate([], dataset, tmp_path / "o", ["cvm"])
+    (dataset / "test.npz").write_bytes(data)
+    (dataset / "maps" / "roundabout.npz").unlink()  # a context model would be scored without its map
+    with pytest.raises(UserError, match="maps/roundabout.npz: context map file .* not found"):
+        evaluate([], dataset, tmp_path / "o", ["cvm"])
+    meta = json.loads((dataset / "meta.json").read_text())
+    (dataset / "meta.json").write_text(json.dumps(meta | {"format_version": 99}))
+    with pytest.raises(UserError, match="meta.json: has format_version 99"):
+        evaluate([], dataset, tmp_path / "o", ["cvm"])
+    assert not (tmp_path / "o").exists()
 
 
 def test_networks_come_in_the_papers_order_then_by_name() -> None:

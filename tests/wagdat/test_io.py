@@ -3,7 +3,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wagdat.io import atomic_savez, atomic_write_text
+from wagdat.errors import UserError
+from wagdat.io import atomic_savez, atomic_write_text, writable_folder
 
 
 def test_atomic_write_replaces_and_leaves_no_temporary(tmp_path: Path) -> None:
@@ -37,3 +38,14 @@ def test_atomic_write_gives_the_usual_file_mode(tmp_path: Path) -> None:
     finally:
         os.umask(umask)
     assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o644
+
+
+def test_writable_folder_checks_without_leaving_anything(tmp_path: Path) -> None:
+    assert writable_folder(tmp_path / "a" / "b", "--out") == tmp_path / "a" / "b"
+    assert list(tmp_path.iterdir()) == []  # checked in the nearest existing folder, nothing made
+    (tmp_path / "f").write_text("")
+    with pytest.raises(UserError, match="--out: .*f exists and is not a folder"):
+        writable_folder(tmp_path / "f", "--out")
+    with pytest.raises(UserError, match=r"--out: .*f \(above .*run\) exists and is not a folder"):
+        writable_folder(tmp_path / "f" / "run", "--out")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f"]

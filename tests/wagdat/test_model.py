@@ -776,16 +776,40 @@ def test_checkpoint_sampling_command_sets_the_selection_and_keeps_the_weights(tm
     capsys.readouterr()
     for argv, message in (
         ((str(tmp_path / "iid.pt"), "--select", "nms"), "--select: must be one of iid, kmeans, kmedoids, got 'nms'"),
-        ((str(tmp_path / "iid.pt"), "--candidates", "0.5"), "sample_candidates"),
+        ((str(tmp_path / "iid.pt"), "--candidates", "0.5"), "--candidates: prior draws per kept sample, in [1, 4]"),
+        ((str(tmp_path / "iid.pt"), "--candidates", "nan"), "--candidates: prior draws per kept sample, in [1, 4]"),
         ((str(tmp_path / "iid.pt"), "--order", "speed"), "--order: must be one of draw, progress, got 'speed'"),
         ((str(tmp_path / "iid.pt"), "--noise", "halton"), "--noise: must be one of random, sobol, quantile, lattice"),
         ((str(tmp_path / "iid.pt"),), "nothing to set"),
         ((str(tmp_path / "other.pt"), "--select", "iid"), "'mm-mlp' checkpoint"),
         ((str(tmp_path / "modes.pt"), "--noise", "quantile"), "'quantile' needs a single-Gaussian prior"),
         ((str(tmp_path / "missing.pt"), "--select", "iid"), "checkpoint not found"),
+        ((str(tmp_path), "--select", "iid"), "is a folder, expected a checkpoint file"),
     ):
         assert _cli("checkpoint", "sampling", *argv, "--out", str(tmp_path / "bad.pt")) == 2
         assert message in capsys.readouterr().err
+    assert not (tmp_path / "bad.pt").exists()
+    # An --out the system refuses (a folder there): its path and the reason, exit 2.
+    (tmp_path / "folder.pt").mkdir()
+    assert (
+        _cli(
+            "checkpoint", "sampling", str(tmp_path / "iid.pt"), "--select", "iid", "--out", str(tmp_path / "folder.pt")
+        )
+        == 2
+    )
+    assert f"error: {tmp_path / 'folder.pt'}: Is a directory" in capsys.readouterr().err
+    # Weights that diverged (NaN) are refused wherever the checkpoint is loaded.
+    nan_state = {
+        k: (torch.full_like(v, math.nan) if v.is_floating_point() else v) for k, v in payload["state_dict"].items()
+    }
+    torch.save({**payload, "state_dict": nan_state}, tmp_path / "nan.pt")
+    assert (
+        _cli("checkpoint", "sampling", str(tmp_path / "nan.pt"), "--select", "iid", "--out", str(tmp_path / "bad.pt"))
+        == 2
+    )
+    assert "weight tensor(s) hold NaN or infinity" in capsys.readouterr().err
+    with pytest.raises(UserError, match="hold NaN or infinity"):
+        load_predictor(tmp_path / "nan.pt")
     assert not (tmp_path / "bad.pt").exists()
 
 

@@ -160,6 +160,12 @@ def test_train_and_evaluate_one_fold_end_to_end(tmp_path: Path, monkeypatch: pyt
     assert fold_results.stat().st_mtime_ns != before
     with pytest.raises(UserError, match="missing"):
         evaluate_folds(tmp_path / "data", runs, tmp_path / "eval2", ["eth"], ["s-gan"], [])
+    with pytest.raises(UserError, match="--batch-size must be >= 1, got 0"):  # before any fold is scored
+        evaluate_folds(tmp_path / "data", runs, tmp_path / "eval3", ["eth"], ["mm-mlp"], ["cvm"], batch_size=0)
+    assert not (tmp_path / "eval3").exists()
+    with pytest.raises(UserError, match="--device: expected auto, cpu or cuda, got 'tpu'"):  # before the data
+        train_folds(tmp_path / "root", tmp_path / "data4", runs, ["eth"], ["mm-mlp"], jobs=1, device="tpu")
+    assert not (tmp_path / "data4").exists()
 
     # Shipped under the fold's name, and served by the service under it.
     from service.registry import load_registry

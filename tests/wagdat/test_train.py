@@ -820,6 +820,12 @@ def test_bad_inputs_fail_cleanly(dataset: Path, tmp_path: Path, capsys: pytest.C
     bad_opt = write_config(tmp_path / "o.toml", model_extra="wings = 2")
     fails(["--dataset", str(dataset), "--config", str(bad_opt)], "o.toml", "wings")
     fails(["--dataset", str(dataset), "--resume"], "train_state.pt")
+    fails(["--dataset", str(dataset), "--config", str(good), "--seed", str(2**32)], "seed", "2**32 - 1")
+    fails(["--dataset", str(dataset), "--config", str(good), "--threads", "100000"], "threads", "at most 256")
+    a_file = tmp_path / "a_file"
+    a_file.write_text("")
+    assert run_cli(["train", "--dataset", str(dataset), "--config", str(good), "--out", str(a_file / "run")]) == 2
+    assert f"--out: {a_file} (above {a_file / 'run'}) exists and is not a folder" in capsys.readouterr().err
 
     empty = tmp_path / "empty_ds"
     make_dataset(empty, networks=("roundabout",))

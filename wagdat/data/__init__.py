@@ -15,6 +15,7 @@ if TYPE_CHECKING:
     from wagdat.data.build import build_dataset
     from wagdat.data.context import ContextMap, PatchSpec, sample_patches
     from wagdat.data.dataset import Collator, SceneDataset, SceneSample, attach_context, load_dataset_dir
+    from wagdat.data.files import input_file, open_npz
     from wagdat.data.scenes import SceneSet, WindowSpec, extract_scenes
     from wagdat.data.splits import SplitSpec
     from wagdat.data.tracks import Tracks, load_tracks, save_tracks
@@ -30,6 +31,8 @@ _WHERE = {
     "SceneSample": "dataset",
     "attach_context": "dataset",
     "load_dataset_dir": "dataset",
+    "input_file": "files",
+    "open_npz": "files",
     "SceneSet": "scenes",
     "WindowSpec": "scenes",
     "extract_scenes": "scenes",
@@ -66,8 +69,10 @@ __all__ = [
     "attach_context",
     "build_dataset",
     "extract_scenes",
+    "input_file",
     "load_dataset_dir",
     "load_tracks",
+    "open_npz",
     "sample_patches",
     "save_tracks",
 ]

@@ -12,6 +12,7 @@ Each file is written atomically and ``meta.json`` last (an old one is removed fi
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from collections.abc import Sequence
@@ -22,15 +23,13 @@ import numpy as np
 from tqdm import tqdm
 
 from wagdat.data.context import ContextMap
-from wagdat.data.dataset import MAPS_DIR, META_NAME
+from wagdat.data.dataset import DATASET_FORMAT_VERSION, MAPS_DIR, META_NAME
 from wagdat.data.scenes import SceneSet, WindowSpec, extract_scenes
 from wagdat.data.splits import SPLITS, SplitSpec, rows_in_ranges, split_ranges
 from wagdat.data.tracks import Tracks
 from wagdat.io import atomic_write_json
 
 log = logging.getLogger(__name__)
-
-DATASET_FORMAT_VERSION = 1
 
 
 def map_from_tracks(
@@ -62,8 +61,10 @@ def split_summary(parts: Sequence[SceneSet], spec: WindowSpec) -> dict[str, Any]
 def write_dataset(
     out_dir: Path, splits: dict[str, SceneSet], maps: dict[str, ContextMap], meta: dict[str, Any]
 ) -> dict[str, Any]:
-    """Write split files, maps and (last) meta.json into ``out_dir``; on failure remove what was written."""
+    """Write split files, maps and (last) meta.json into ``out_dir``; on failure remove what was written (and the
+    folders it made)."""
     out_dir = Path(out_dir)
+    made = [d for d in (out_dir, out_dir / MAPS_DIR) if not d.exists()]
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / META_NAME).unlink(missing_ok=True)  # the folder is incomplete until the new meta lands
     written: list[Path] = []
@@ -80,6 +81,9 @@ def write_dataset(
     except BaseException:
         for path in written:
             path.unlink(missing_ok=True)
+        for folder in reversed(made):  # the deepest first; only if empty (another process may have used it)
+            with contextlib.suppress(OSError):
+                folder.rmdir()
         raise
     return meta
 

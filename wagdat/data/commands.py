@@ -12,6 +12,7 @@ from wagdat.errors import UserError
 
 if TYPE_CHECKING:
     from wagdat.data.scenes import WindowSpec
+    from wagdat.data.splits import SplitSpec
 
 
 def eth_ucy(
@@ -41,11 +42,18 @@ HISTORY_STEPS_HELP = (
 )
 
 
-def window_spec(kind: str, history_steps: int | None) -> WindowSpec:
+def window_spec(kind: str, history_steps: int | None, split: SplitSpec | None = None) -> WindowSpec:
     """The ``vehicles`` or ``pedestrians`` window spec, with ``history_steps`` observed steps where given.
 
+    Args:
+        kind: ``vehicles`` or ``pedestrians``.
+        history_steps: observed steps per window (``None``: the spec's).
+        split: the split the dataset will be cut with; in ``blocks`` mode a window must fit in one block, checked
+            here so that ``data sumo`` fails before it simulates, not after.
+
     Raises:
-        UserError: an unknown kind, or fewer history steps than the spec's minimum of observed steps.
+        UserError: an unknown kind, fewer history steps than the spec's minimum of observed steps, or so many that
+            a window is longer than a split block.
     """
     from wagdat.data.scenes import WindowSpec
 
@@ -56,7 +64,16 @@ def window_spec(kind: str, history_steps: int | None) -> WindowSpec:
         return spec
     if history_steps < spec.min_history_steps:
         raise UserError(f"--history-steps: at least {spec.min_history_steps}, got {history_steps}")
-    return dataclasses.replace(spec, history_steps=history_steps)
+    spec = dataclasses.replace(spec, history_steps=history_steps)
+    if split is not None and split.mode == "blocks":
+        block = int(round(split.block_s / spec.dt))  # frames, as wagdat.data.splits.block_ranges counts them
+        if spec.window_steps > block:
+            raise UserError(
+                f"--history-steps: at most {block - spec.future_steps} (a window of {history_steps} + "
+                f"{spec.future_steps} steps must fit in a {split.block_s:g} s split block of {block} frames), "
+                f"got {history_steps}"
+            )
+    return spec
 
 
 def build(
@@ -71,9 +88,10 @@ def build(
     from wagdat.data.splits import SplitSpec
     from wagdat.data.tracks import load_tracks
 
-    spec = window_spec(kind, history_steps)  # a bad --kind or --history-steps fails before any file is read
     if split not in ("blocks", "seeds"):
         raise UserError(f"--split: unknown split mode {split!r} (expected blocks or seeds)")
+    split_spec = SplitSpec(mode=split)
+    spec = window_spec(kind, history_steps, split_spec)  # bad --kind or --history-steps: before any file is read
     files: list[Path] = []
     for p in tracks:
         if p.is_dir():
@@ -84,7 +102,7 @@ def build(
             raise UserError(f"--tracks: {p} not found")
     if not files:
         raise UserError("--tracks: no .npz tracks files found")
-    meta = build_dataset([load_tracks(f) for f in files], out, spec, SplitSpec(mode=split))
+    meta = build_dataset([load_tracks(f) for f in files], out, spec, split_spec)
     for name, s in meta["splits"].items():
         typer.echo(f"{name}: {s['scenes']} scenes, {s['agents']} agents, {s['excluded_agents']} excluded")
 

@@ -24,7 +24,6 @@ import json
 import math
 import os
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,6 +31,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
+from wagdat.data.files import input_file, open_npz
 from wagdat.errors import UserError
 from wagdat.io import atomic_savez
 
@@ -230,11 +230,9 @@ class ContextMap:
     @classmethod
     def load(cls, path: str | os.PathLike) -> ContextMap:
         """Read a map written by ``save``; a ``UserError`` names the file when it is missing or malformed."""
-        path = Path(path)
-        if not path.is_file():
-            raise UserError(f"{path}: context map file not found")
+        path = input_file(path, "context map file")
         try:
-            with np.load(path, allow_pickle=False) as z:
+            with open_npz(path) as z:
                 header = json.loads(str(z["header"]))
                 if header.get("format_version") != CONTEXT_FORMAT_VERSION:
                     raise UserError(

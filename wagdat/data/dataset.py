@@ -19,6 +19,7 @@ from torch import Tensor
 
 from wagdat.data.batch import SceneBatch
 from wagdat.data.context import ContextMap, PatchSpec, sample_patches
+from wagdat.data.files import input_file
 from wagdat.data.scenes import SceneSet
 from wagdat.data.splits import SPLITS
 from wagdat.errors import UserError
@@ -26,6 +27,7 @@ from wagdat.layout import HEADING, STATE_DIM, XY
 
 META_NAME = "meta.json"
 MAPS_DIR = "maps"
+DATASET_FORMAT_VERSION = 1  # of the folder's layout and meta.json (wagdat.data.build); read_meta checks it
 
 
 @dataclass(frozen=True)
@@ -225,25 +227,43 @@ def attach_context(
 
 
 def read_meta(directory: str | os.PathLike) -> dict[str, Any]:
-    """``DIR/meta.json`` of a dataset folder; a ``UserError`` when the folder or the file is missing or bad."""
+    """``DIR/meta.json`` of a dataset folder; a ``UserError`` when the folder or the file is missing or bad, or was
+    written in another ``format_version`` than ``DATASET_FORMAT_VERSION``."""
     directory = Path(directory)
     if not directory.is_dir():
         raise UserError(f"{directory}: dataset folder not found")
     path = directory / META_NAME
+    if path.is_dir():
+        raise UserError(f"{path}: is a folder, expected a file")
     if not path.is_file():
         raise UserError(f"{path}: not found (not a dataset folder, or its build did not finish)")
     try:
         meta = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise UserError(f"{path}: malformed dataset metadata ({exc})") from exc
     if not isinstance(meta, dict):
         raise UserError(f"{path}: malformed dataset metadata (not a JSON object)")
+    version = meta.get("format_version")
+    if version != DATASET_FORMAT_VERSION:
+        found = "has no format_version" if version is None else f"has format_version {version!r}"
+        raise UserError(f"{path}: {found}, this wagdat reads dataset format {DATASET_FORMAT_VERSION} (rebuild it)")
     return meta
 
 
-def load_maps(directory: str | os.PathLike) -> dict[str, ContextMap]:
-    """Every ``DIR/maps/<network>.npz``, by the map's name."""
+def load_maps(directory: str | os.PathLike, listed: Sequence[str] = ()) -> dict[str, ContextMap]:
+    """Every ``DIR/maps/<network>.npz``, by the map's name.
+
+    Args:
+        directory: the dataset folder.
+        listed: the networks ``meta.json`` says have a map; each one's file must be there (without it a model
+            would be scored, or trained, without context and nothing would say so).
+
+    Raises:
+        UserError: a listed map's file is missing, or a map file is unreadable.
+    """
     maps_dir = Path(directory) / MAPS_DIR
+    for name in listed:
+        input_file(maps_dir / f"{name}.npz", f"context map file (meta.json lists network {name!r})")
     maps = {}
     if maps_dir.is_dir():
         for path in sorted(maps_dir.glob("*.npz")):
@@ -253,28 +273,34 @@ def load_maps(directory: str | os.PathLike) -> dict[str, ContextMap]:
 
 
 def load_dataset_dir(
-    directory: str | os.PathLike, splits: Sequence[str] = SPLITS
+    directory: str | os.PathLike, splits: Sequence[str] = SPLITS, require_scenes: Sequence[str] = ()
 ) -> tuple[dict[str, SceneSet], dict[str, ContextMap], dict[str, Any]]:
     """Load a dataset folder.
 
     Args:
         directory: the folder ``build_dataset`` or ``wagdat data eth-ucy`` wrote.
         splits: the splits to load (``train``, ``val``, ``test``).
+        require_scenes: the loaded splits that must hold scenes. Only the splits a command uses should: ``evaluate
+            --split test`` works on a dataset whose ``val`` is empty (``wagdat.train.DatasetBundle.split`` checks
+            the split it hands out).
 
     Returns:
         ``(splits, maps, meta)``: split name -> ``SceneSet``, network -> ``ContextMap``, the parsed meta.json.
 
     Raises:
-        UserError: the folder, meta.json or a split file is missing or malformed, or a split has no scenes.
+        UserError: the folder, meta.json, a split file or a listed map is missing or malformed, meta.json's
+            format version is not ``DATASET_FORMAT_VERSION``, or a split of ``require_scenes`` has no scenes.
     """
     directory = Path(directory)
     meta = read_meta(directory)
     out = {}
-    for name in splits:
+    for name in (*splits, *require_scenes):
         if name not in SPLITS:
             raise UserError(f"unknown split {name!r} (expected one of: {', '.join(SPLITS)})")
+    for name in dict.fromkeys((*splits, *require_scenes)):
         scenes = SceneSet.load(directory / f"{name}.npz")
-        if len(scenes) == 0:
+        if name in require_scenes and len(scenes) == 0:
             raise UserError(f"{directory / f'{name}.npz'}: split {name!r} has no scenes")
         out[name] = scenes
-    return out, load_maps(directory), meta
+    listed = meta.get("maps")
+    return out, load_maps(directory, tuple(listed) if isinstance(listed, dict) else ()), meta

@@ -34,11 +34,11 @@ import logging
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from wagdat.data.files import input_file, open_npz
 from wagdat.data.tracks import Tracks
 from wagdat.errors import UserError
 from wagdat.io import atomic_savez
@@ -310,11 +310,9 @@ class SceneSet:
     @classmethod
     def load(cls, path: str | os.PathLike) -> SceneSet:
         """Read a set written by ``save``; a ``UserError`` names the file when it is missing or malformed."""
-        path = Path(path)
-        if not path.is_file():
-            raise UserError(f"{path}: scene file not found")
+        path = input_file(path, "scene file")
         try:
-            with np.load(path, allow_pickle=False) as z:
+            with open_npz(path) as z:
                 header = json.loads(str(z["header"]))
                 if header.get("format_version") != SCENES_FORMAT_VERSION:
                     raise UserError(

@@ -9,7 +9,7 @@ Two modes (``SplitSpec.mode``):
   windows appears in another split's windows.
 - ``"seeds"``: whole recordings go to one split, by seed (``Tracks.meta["seed"]``): the sorted distinct seeds are
   dealt in order to test, val, then train, with ``round(0.2 n)`` test and ``round(0.1 n)`` val seeds (at least
-  one each when there are three or more seeds). Scenarios sharing a seed go to the same split.
+  one each); fewer than three seeds are an error. Scenarios sharing a seed go to the same split.
 """
 
 from __future__ import annotations
@@ -73,11 +73,22 @@ def block_ranges(tracks: Tracks, spec: WindowSpec, split: SplitSpec) -> dict[str
 
 
 def seed_assignment(tracks: Sequence[Tracks]) -> dict[int, str]:
-    """Seed -> split for ``"seeds"`` mode (module docstring)."""
+    """Seed -> split for ``"seeds"`` mode (module docstring).
+
+    Raises:
+        UserError: fewer than three distinct seeds. Val and test would be empty, and a user would find out only
+            when ``train`` (no validation scenes) or ``evaluate`` (no test scenes) fails, after the build and
+            perhaps hours of recording; an error at the build says what to do instead.
+    """
     seeds = sorted({int(t.meta.get("seed", -1)) for t in tracks})
     n = len(seeds)
-    n_test = max(1, round(0.2 * n)) if n >= 3 else 0
-    n_val = max(1, round(0.1 * n)) if n >= 3 else 0
+    if n < 3:
+        raise UserError(
+            f"--split seeds: needs recordings of at least 3 seeds (whole seeds go to test, val and train), "
+            f"got {n} ({', '.join(map(str, seeds)) or 'none'}); record more seeds or use --split blocks"
+        )
+    n_test = max(1, round(0.2 * n))
+    n_val = max(1, round(0.1 * n))
     out = {}
     for i, s in enumerate(seeds):
         out[s] = "test" if i < n_test else "val" if i < n_test + n_val else "train"

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wagdat.data.files import input_file, open_npz
 from wagdat.errors import UserError
 from wagdat.io import atomic_savez
 
@@ -103,9 +104,9 @@ def save_tracks(tracks: Tracks, path: str | os.PathLike) -> None:
 
 def load_tracks(path: str | os.PathLike) -> Tracks:
     """Read a tracks file written by ``save_tracks``; a ``UserError`` names the file if it is not one."""
-    path = Path(path)
+    path = input_file(path, "tracks file")
     try:
-        with np.load(path, allow_pickle=False) as z:
+        with open_npz(path) as z:
             header = json.loads(str(z["header"]))
             if header.get("format_version") != TRACKS_FORMAT_VERSION:
                 raise UserError(

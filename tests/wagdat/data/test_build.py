@@ -65,7 +65,7 @@ def test_failed_build_leaves_no_dataset_files(tmp_path, monkeypatch) -> None:
     monkeypatch.setattr(ContextMap, "save", boom)
     with pytest.raises(OSError, match="disk full"):
         build_dataset(_recordings(), tmp_path / "ds", WindowSpec.vehicles(), progress=False)
-    assert [p for p in (tmp_path / "ds").rglob("*") if p.is_file()] == []
+    assert not (tmp_path / "ds").exists()  # nor the folders the build made
 
 
 def test_seed_split_builds(tmp_path) -> None:
@@ -109,3 +109,25 @@ def test_cli_build_takes_the_history_length(tmp_path, capsys) -> None:
     assert meta["window_spec"]["history_steps"] == 6 and splits["train"].history.shape[1] == 6
     assert _cli_build(tracks, tmp_path / "ds1", "--history-steps", "1") == 2
     assert "--history-steps" in capsys.readouterr().err and not (tmp_path / "ds1").exists()
+
+
+def test_cli_build_names_a_truncated_or_empty_tracks_file(tmp_path, capsys) -> None:
+    tracks = _saved_recordings(tmp_path / "tracks")
+    good = sorted(tracks.glob("*.npz"))[0]
+    (tmp_path / "cut.npz").write_bytes(good.read_bytes()[:1000])
+    (tmp_path / "empty.npz").write_bytes(b"")
+    for name in ("cut.npz", "empty.npz"):
+        assert _cli_build(tmp_path / name, tmp_path / "ds") == 2
+        err = capsys.readouterr().err.strip()
+        assert err == f"error: {tmp_path / name}: not a readable .npz (truncated or empty?)", err
+    assert not (tmp_path / "ds").exists()
+
+
+def test_cli_build_refuses_what_would_leave_splits_empty(tmp_path, capsys) -> None:
+    tracks = _saved_recordings(tmp_path / "tracks")  # two recordings: seeds 1 and 2
+    assert _cli_build(tracks, tmp_path / "ds", "--split", "seeds") == 2
+    assert "--split seeds: needs recordings of at least 3 seeds" in capsys.readouterr().err
+    # a window longer than a 60 s block (120 frames) would cut no scene at all: refused before reading the tracks
+    assert _cli_build(tmp_path / "missing.npz", tmp_path / "ds", "--history-steps", "111") == 2
+    assert "--history-steps: at most 110" in capsys.readouterr().err
+    assert not (tmp_path / "ds").exists()

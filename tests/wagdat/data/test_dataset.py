@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -8,7 +9,15 @@ import torch
 
 from tests.wagdat.data.conftest import random_tracks, tracks_from_rows
 from wagdat.data.context import ContextMap, PatchSpec, sample_patches
-from wagdat.data.dataset import Collator, SceneDataset, attach_context, load_dataset_dir
+from wagdat.data.dataset import (
+    DATASET_FORMAT_VERSION,
+    Collator,
+    SceneDataset,
+    attach_context,
+    load_dataset_dir,
+    load_maps,
+    read_meta,
+)
 from wagdat.data.scenes import SceneSet, WindowSpec, extract_scenes
 from wagdat.errors import UserError
 from wagdat.layout import HEADING, XY
@@ -88,15 +97,56 @@ def test_attach_context_equals_collated_history_patches() -> None:
         attach_context(full, maps, ["ra"], PATCH)
 
 
+def _meta(directory, **fields) -> None:  # noqa: ANN001 - a tmp_path
+    (directory / "meta.json").write_text(json.dumps({"format_version": DATASET_FORMAT_VERSION, **fields}))
+
+
 def test_load_dataset_dir_errors(tmp_path) -> None:
     with pytest.raises(UserError, match="not found"):
         load_dataset_dir(tmp_path / "nope")
-    (tmp_path / "meta.json").write_text("{}")
+    _meta(tmp_path)
     extract_scenes(random_tracks(), WindowSpec.vehicles()).save(tmp_path / "train.npz")
     SceneSet.empty(WindowSpec.vehicles()).save(tmp_path / "val.npz")
     splits, maps, meta = load_dataset_dir(tmp_path, splits=("train",))
-    assert len(splits["train"]) > 0 and maps == {} and meta == {}
+    assert len(splits["train"]) > 0 and maps == {} and meta == {"format_version": DATASET_FORMAT_VERSION}
     with pytest.raises(UserError, match="val.npz.*'val' has no scenes"):
-        load_dataset_dir(tmp_path, splits=("train", "val"))
+        load_dataset_dir(tmp_path, splits=("train", "val"), require_scenes=("train", "val"))
     with pytest.raises(UserError, match="test.npz: scene file not found"):
         load_dataset_dir(tmp_path, splits=("train", "test"))
+    (tmp_path / "test.npz").mkdir()
+    with pytest.raises(UserError, match="test.npz: is a folder, expected a scene file"):
+        load_dataset_dir(tmp_path, splits=("train", "test"))
+
+
+def test_only_the_required_splits_need_scenes(tmp_path) -> None:
+    """``evaluate --split test`` needs test scenes, not val ones: an empty val split loads unless required."""
+    _meta(tmp_path)
+    scenes = extract_scenes(random_tracks(), WindowSpec.vehicles())
+    for name in ("train", "test"):
+        scenes.save(tmp_path / f"{name}.npz")
+    SceneSet.empty(WindowSpec.vehicles()).save(tmp_path / "val.npz")
+    splits, _, _ = load_dataset_dir(tmp_path, require_scenes=("test",))
+    assert len(splits["val"]) == 0 and len(splits["test"]) == len(scenes)
+    with pytest.raises(UserError, match="val.npz: split 'val' has no scenes"):
+        load_dataset_dir(tmp_path, require_scenes=("train", "val"))
+
+
+@pytest.mark.parametrize(("version", "said"), [(99, "has format_version 99"), (None, "has no format_version")])
+def test_meta_of_another_format_version_is_refused(tmp_path, version: int | None, said: str) -> None:
+    (tmp_path / "meta.json").write_text(json.dumps({} if version is None else {"format_version": version}))
+    with pytest.raises(UserError, match=rf"meta.json: {said}, this wagdat reads dataset format 1"):
+        read_meta(tmp_path)
+
+
+def test_a_listed_context_map_must_be_there(tmp_path) -> None:
+    """Without its map a context model would be scored without context, and much worse, with no word said."""
+    _meta(tmp_path, maps={"ra": {}, "hr": {}})
+    scenes = extract_scenes(random_tracks(), WindowSpec.vehicles())
+    for name in ("train", "val", "test"):
+        scenes.save(tmp_path / f"{name}.npz")
+    (tmp_path / "maps").mkdir()
+    _map("ra").save(tmp_path / "maps" / "ra.npz")
+    with pytest.raises(UserError, match=r"maps/hr.npz: context map file \(meta.json lists network 'hr'\) not found"):
+        load_dataset_dir(tmp_path)
+    _map("hr").save(tmp_path / "maps" / "hr.npz")
+    assert sorted(load_maps(tmp_path, ["ra", "hr"])) == ["hr", "ra"] == sorted(load_dataset_dir(tmp_path)[1])

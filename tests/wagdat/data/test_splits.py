@@ -61,6 +61,12 @@ def test_seed_mode_assigns_whole_recordings() -> None:
         assert r[held[0]] == [(int(tracks.frame.min()), int(tracks.frame.max()) + 1)]
 
 
+def test_seed_mode_needs_three_seeds() -> None:
+    assert set(seed_assignment([random_tracks(seed=s) for s in range(3)]).values()) == set(SPLITS)
+    with pytest.raises(UserError, match=r"--split seeds: needs recordings of at least 3 seeds.*got 1 \(4\)"):
+        split_ranges([random_tracks(seed=4)] * 2, WindowSpec.vehicles(), SplitSpec(mode="seeds"))
+
+
 def test_bad_split_specs() -> None:
     with pytest.raises(ValueError, match="mode"):
         SplitSpec(mode="random")
