@@ -141,7 +141,8 @@ class ServiceMiddleware:
         # cannot grow past the limit, and a client that stops sending mid-body does not hold its slot for ever.
         timeout = self.state.settings.body_timeout_s
         try:
-            chunks = await asyncio.wait_for(self._read_body(receive, limit), timeout)
+            async with asyncio.timeout(timeout):  # a timer handle, not a task per request as wait_for makes
+                chunks = await self._read_body(receive, limit)
         except TimeoutError:
             metrics.rejected.labels(reason="body_timeout").inc()
             await _send_error(
