@@ -142,7 +142,7 @@ class PredictRequest(BaseModel):
         "list",
         description=(
             "'list': each agent's samples as nested JSON lists; 'base64': each scene's samples in one "
-            "'samples_base64' string instead (~4x smaller, ~10x faster to decode for a client that reads arrays)"
+            "'samples_base64' string instead (~1.8x smaller, ~10x faster to decode for a client that reads arrays)"
         ),
     )
     scenes: list[SceneInput] = Field(min_length=1, max_length=CONTRACT_MAX_SCENES)

@@ -47,11 +47,17 @@ def build_app() -> typer.Typer:
     return app
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None, command: str | None = None, prog_name: str | None = None) -> None:
+    """Run the CLI on ``argv`` (default ``sys.argv[1:]``); with ``command``, that sub-command alone, its usage line
+    naming ``prog_name`` (``python -m wagdat.train``, which ``torchrun`` starts)."""
     logging.basicConfig(level=logging.INFO, format="%(levelname)s %(name)s: %(message)s")
     app = build_app()
     try:
-        app(args=argv, standalone_mode=True)
+        if command is None:
+            app(args=argv, standalone_mode=True)
+        else:
+            group = typer.main.get_command(app)
+            group.commands[command].main(args=argv, prog_name=prog_name, standalone_mode=True)  # type: ignore[attr-defined]
     except UserError as exc:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)

@@ -9,7 +9,7 @@
 A scene is the ``POST /predict`` contract's JSON object (README, "The service API"): ``scene_id``, an optional
 ``network`` and ``agents``, each with ``agent_id``, ``kind`` and ``history`` (oldest point first, ``[x, y,
 heading]`` or ``[x, y]``, metres and radians; lists or a numpy array). ``predict_scenes`` asks for the samples as
-base64 (4x less to send than JSON lists, 10x faster to decode) and gives them back as numpy arrays, agents in request
+base64 (1.8x less to send than JSON lists, 10x faster to decode) and gives them back as numpy arrays, agents in request
 order. ``predict`` sends any body as it is and gives the parsed answer back.
 
 Transport errors and 502/503/504 answers are retried with back-off (a 503's ``Retry-After`` is honoured, capped);

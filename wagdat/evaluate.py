@@ -442,7 +442,8 @@ def format_table(report: Mapping[str, Any]) -> str:
     lines = [
         f"# {report['settings']['split']} split of {report['settings']['dataset']}",
         "",
-        f"minADE_{k} / minFDE_{k} in metres (FDE of the ADE-best sample); K = 1 (prior mean) in results.json."
+        f"minADE_{k} / minFDE_{k} in metres (FDE of the ADE-best sample); K = 1, each model's single best guess "
+        "(predict mode 'mean'), in results.json (ADE_1_mean, FDE_1_mean)."
         + (" No context maps used." if report["settings"]["no_context"] else "")
         + _seeds_note(report),
         "",

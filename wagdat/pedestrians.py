@@ -238,7 +238,9 @@ def evaluate_folds(
         for m in models:
             path = runs_dir / fold / m / checkpoint_name
             if not path.exists():
-                raise UserError(f"{path}: missing (train it with `wagdat pedestrians train --folds {fold}`)")
+                raise UserError(
+                    f"{path}: missing (train it with `wagdat pedestrians train --folds {fold} --out {runs_dir}`)"
+                )
             checkpoints.append(path)
         result = _reusable(out / fold / "results.json", checkpoints, baselines, seed)
         if result is None:

@@ -1271,7 +1271,7 @@ def main(argv: list[str] | None = None) -> None:
     """``python -m wagdat.train ...`` (what ``torchrun`` starts): the ``wagdat train`` command."""
     from wagdat.cli import main as cli_main
 
-    cli_main(["train", *(argv if argv is not None else sys.argv[1:])])
+    cli_main(argv if argv is not None else sys.argv[1:], command="train", prog_name="python -m wagdat.train")
 
 
 if __name__ == "__main__":

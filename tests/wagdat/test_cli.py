@@ -23,3 +23,12 @@ def test_building_the_cli_imports_no_heavy_package() -> None:
     names, heavy = out["names"], out["heavy"]
     assert set(names.split(",")) >= {"train", "evaluate", "serve", "cosim", "demo", "data", "scenarios", "checkpoint"}
     assert heavy == "", f"imported while building the CLI: {heavy}"
+
+
+def test_python_m_wagdat_train_names_itself_in_its_usage() -> None:
+    # What torchrun starts: `python -m wagdat.train OPTIONS` is the train command alone, and its help says so.
+    done = subprocess.run(
+        [sys.executable, "-m", "wagdat.train", "--help"], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert "Usage: python -m wagdat.train [OPTIONS]" in done.stdout
+    assert "--dataset" in done.stdout
