@@ -154,6 +154,12 @@ def build_model(
     except (UserError, KeyError, TypeError, ValueError, RuntimeError) as exc:
         first = " ".join(str(exc).split())  # one line: torch's mismatch report spans several
         raise UserError(f"{path}: checkpoint does not match model {name!r} ({first[:300]})") from None
+    check_finite(path, state_dict)
+    return model
+
+
+def check_finite(path: str | os.PathLike, state_dict: dict[str, Any]) -> None:
+    """A ``UserError`` naming ``path`` when a floating-point tensor of ``state_dict`` holds NaN or infinity."""
     bad = [
         key
         for key, value in state_dict.items()
@@ -164,7 +170,6 @@ def build_model(
             f"{path}: {len(bad)} weight tensor(s) hold NaN or infinity ({', '.join(bad[:3])}"
             f"{', ...' if len(bad) > 3 else ''}): a run that diverged?"
         )
-    return model
 
 
 def save_model(path: str | os.PathLike, name: str, model: Any, meta: dict[str, Any] | None = None) -> str:

@@ -65,7 +65,10 @@ def main(argv: list[str] | None = None, command: str | None = None, prog_name: s
         if exc.filename is None:
             raise
         where = exc.filename if exc.filename2 is None else exc.filename2  # a rename's destination, not its temp file
-        typer.echo(f"error: {where}: {exc.strerror or exc}", err=True)
+        reason = exc.strerror or str(exc)
+        if isinstance(exc, FileExistsError | NotADirectoryError):  # what mkdir says when a file is in the way
+            reason += " (a file stands where a folder is needed)"
+        typer.echo(f"error: {where}: {reason}", err=True)
         sys.exit(2)
 
 

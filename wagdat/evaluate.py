@@ -37,7 +37,7 @@ from wagdat.checkpoint import load_predictor, read_checkpoint
 from wagdat.data.batch import SceneBatch
 from wagdat.dynamics import wrap_angle
 from wagdat.errors import UserError
-from wagdat.io import atomic_write_json, atomic_write_text
+from wagdat.io import atomic_write_json, atomic_write_text, writable_folder
 from wagdat.layout import HEADING, XY
 from wagdat.predictor import Predictor
 from wagdat.train import DatasetBundle, DataSettings, make_collator, make_torch_dataset, open_dataset, resolve_device
@@ -250,6 +250,7 @@ def evaluate(
     """
     settings = settings or EvalSettings()
     start = time.perf_counter()
+    writable_folder(out_dir, "--out")  # before scoring, not after
     data = open_dataset(dataset_dir)
     split = data.split(settings.split)
     entries = _load_entries(checkpoints, baselines, data)

@@ -26,7 +26,10 @@ def atomic_open(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[Any]]:
         raise ValueError(f"atomic_open writes only ('w' or 'wb'), got {mode!r}")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:  # named on the file asked for, not on a temporary name the user never gave
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     try:
         # mkstemp creates 0600; give the file the mode a plain open() would (0666 less the umask), so that a
         # checkpoint written here can be read by the service's own user (the Docker image runs as non-root).

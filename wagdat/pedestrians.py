@@ -37,7 +37,7 @@ from tqdm import tqdm
 
 from wagdat.data.eth_ucy import FOLDS
 from wagdat.errors import UserError
-from wagdat.io import atomic_write_json, atomic_write_text
+from wagdat.io import atomic_write_json, atomic_write_text, writable_folder
 
 logger = logging.getLogger(__name__)
 
@@ -173,6 +173,8 @@ def train_folds(
         raise UserError(f"--jobs and --threads must be >= 1, got {jobs}, {threads}")
     if device not in ("auto", "cpu", "cuda"):  # before converting the data: each run would fail on it
         raise UserError(f"--device: expected auto, cpu or cuda, got {device!r}")
+    writable_folder(data_dir, "--data")
+    writable_folder(out, "--out")
     for m in models:
         config_path(m)
     ensure_dataset(root, data_dir, folds)
@@ -232,6 +234,7 @@ def evaluate_folds(
         EvalSettings(k=K, seed=seed, batch_size=batch_size, no_context=True, device=device)
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    writable_folder(out, "--out")
     report: dict[str, Any] = {"folds": {}, "k": K, "models": [*models, *baselines]}
     for fold in folds:
         checkpoints = []

@@ -39,7 +39,7 @@ from torch import Tensor, nn
 from tqdm import tqdm
 
 from wagdat import metrics
-from wagdat.checkpoint import load_failure, read_checkpoint, save_model
+from wagdat.checkpoint import check_finite, load_failure, read_checkpoint, save_model
 from wagdat.data.batch import SceneBatch
 from wagdat.errors import UserError
 from wagdat.io import atomic_write_bytes, atomic_write_json, writable_folder
@@ -943,6 +943,8 @@ def train(
     if resume and init_from is not None:
         raise UserError("--init-from starts a new run; --resume continues one: give one of them")
     init_payload = read_checkpoint(init_from)[0] if init_from is not None else None
+    if init_payload is not None:
+        check_finite(init_from, init_payload["state_dict"])  # else the first step fails on a NaN loss
     dist = dist_from_env()
     resume_state: dict[str, Any] | None = None
     last_payload: dict[str, Any] | None = None

@@ -245,3 +245,10 @@ def test_scene_view_spans_the_window_around_the_focus_agent() -> None:
     assert (x0, x1) == pytest.approx((-5.0, 70.0)) and (y0, y1) == pytest.approx((-30.0, 30.0))
     (x0, x1), (y0, y1) = _scene_view(history, hmask, future, fmask, focus=None, window_m=60.0)
     assert x1 - x0 == pytest.approx(y1 - y0) and y1 > 500.0  # the whole scene, square
+
+
+def test_an_out_that_is_a_file_fails_before_scoring(tmp_path: Path) -> None:
+    (tmp_path / "a_file").write_text("")
+    # The dataset does not exist: the --out check comes first, before anything is read or scored.
+    with pytest.raises(UserError, match="--out: .*a_file exists and is not a folder"):
+        evaluate([], tmp_path / "no_dataset", tmp_path / "a_file", ["cvm"])

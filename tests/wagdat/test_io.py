@@ -40,6 +40,21 @@ def test_atomic_write_gives_the_usual_file_mode(tmp_path: Path) -> None:
     assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o644
 
 
+def test_a_temporary_file_that_cannot_be_made_is_named_on_the_destination(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import errno
+    import tempfile
+
+    def read_only(*args: object, **kwargs: object) -> None:
+        raise OSError(errno.EROFS, "Read-only file system", str(tmp_path / ".a.txt.x1y2.tmp"))
+
+    monkeypatch.setattr(tempfile, "mkstemp", read_only)
+    with pytest.raises(OSError) as info:
+        atomic_write_text(tmp_path / "a.txt", "one")
+    assert info.value.filename == str(tmp_path / "a.txt") and info.value.errno == errno.EROFS
+
+
 def test_writable_folder_checks_without_leaving_anything(tmp_path: Path) -> None:
     assert writable_folder(tmp_path / "a" / "b", "--out") == tmp_path / "a" / "b"
     assert list(tmp_path.iterdir()) == []  # checked in the nearest existing folder, nothing made

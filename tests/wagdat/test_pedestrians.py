@@ -166,6 +166,11 @@ def test_train_and_evaluate_one_fold_end_to_end(tmp_path: Path, monkeypatch: pyt
     with pytest.raises(UserError, match="--device: expected auto, cpu or cuda, got 'tpu'"):  # before the data
         train_folds(tmp_path / "root", tmp_path / "data4", runs, ["eth"], ["mm-mlp"], jobs=1, device="tpu")
     assert not (tmp_path / "data4").exists()
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(UserError, match="--data: .*a_file exists and is not a folder"):  # before converting
+        train_folds(tmp_path / "root", tmp_path / "a_file", runs, ["eth"], ["mm-mlp"], jobs=1, device="cpu")
+    with pytest.raises(UserError, match="--out: .*a_file exists and is not a folder"):  # before scoring
+        evaluate_folds(tmp_path / "data", runs, tmp_path / "a_file", ["eth"], ["mm-mlp"], ["cvm"])
 
     # Shipped under the fold's name, and served by the service under it.
     from service.registry import load_registry

@@ -539,6 +539,12 @@ def test_init_from_copies_the_matching_parameters(dataset: Path, tmp_path: Path)
     assert run_cli([*args, "--out", str(tmp_path / "b")]) == 0
     assert json.loads((tmp_path / "b" / "history.json").read_text())["epochs"][0]["epoch"] == 1
     assert run_cli([*args, "--out", str(tmp_path / "a"), "--resume"]) != 0
+    # A checkpoint whose weights diverged is refused before training, not by the first step's NaN loss.
+    payload = torch.load(tmp_path / "a" / "best.pt", weights_only=True)
+    nan = {k: torch.full_like(v, math.nan) if v.is_floating_point() else v for k, v in payload["state_dict"].items()}
+    torch.save({**payload, "state_dict": nan}, tmp_path / "nan.pt")
+    assert run_cli(["train", *one, "--init-from", str(tmp_path / "nan.pt"), "--out", str(tmp_path / "c")]) == 2
+    assert not (tmp_path / "c").exists()
 
 
 def test_init_fresh_keeps_the_named_parameters_initialised() -> None:

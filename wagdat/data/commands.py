@@ -87,6 +87,7 @@ def build(
     from wagdat.data.build import build_dataset
     from wagdat.data.splits import SplitSpec
     from wagdat.data.tracks import load_tracks
+    from wagdat.io import writable_folder
 
     if split not in ("blocks", "seeds"):
         raise UserError(f"--split: unknown split mode {split!r} (expected blocks or seeds)")
@@ -102,6 +103,7 @@ def build(
             raise UserError(f"--tracks: {p} not found")
     if not files:
         raise UserError("--tracks: no .npz tracks files found")
+    writable_folder(out, "--out")  # before the scenes are cut, not after
     meta = build_dataset([load_tracks(f) for f in files], out, spec, split_spec)
     for name, s in meta["splits"].items():
         typer.echo(f"{name}: {s['scenes']} scenes, {s['agents']} agents, {s['excluded_agents']} excluded")

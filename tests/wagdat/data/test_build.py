@@ -100,6 +100,9 @@ def test_cli_build_from_tracks_files(tmp_path, capsys) -> None:
     (tmp_path / "bad.npz").write_bytes(b"junk")
     assert _cli_build(tmp_path / "bad.npz", tmp_path / "ds2") == 2 and "bad.npz" in capsys.readouterr().err
     assert not (tmp_path / "ds2").exists()
+    (tmp_path / "a_file").write_text("")
+    assert _cli_build(tracks, tmp_path / "a_file") == 2  # checked before the scenes are cut
+    assert "--out:" in capsys.readouterr().err and (tmp_path / "a_file").read_text() == ""
 
 
 def test_cli_build_takes_the_history_length(tmp_path, capsys) -> None:
