@@ -236,10 +236,7 @@ def check_report_folder(out_dir: Path, option: str = "--out") -> None:
             folder.
     """
     out_dir = Path(out_dir)
-    existing = out_dir
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    writable_folder(existing, option)
+    writable_folder(out_dir, option)  # the folder, or the nearest existing one above it
     for name in REPORT_FILES:
         if (out_dir / name).is_dir():
             raise UserError(f"{option}: {out_dir / name} is a folder, where the report's {name} goes")

@@ -198,7 +198,9 @@ def test_cosim_checks_out_before_the_run(tmp_path: Path, capsys: pytest.CaptureF
     (tmp_path / "a_file").write_text("x")
     code, err = _cli(capsys, "cosim", "--scenario", "roundabout", *_NO_SERVICE, "--out", str(tmp_path / "a_file" / "o"))
     assert (
-        code == 2 and err.strip().splitlines()[-1] == f"error: --out: {tmp_path / 'a_file'} exists and is not a folder"
+        code == 2
+        and err.strip().splitlines()[-1]
+        == f"error: --out: {tmp_path / 'a_file'} (above {tmp_path / 'a_file' / 'o'}) exists and is not a folder"
     )
     (tmp_path / "out" / "results.json").mkdir(parents=True)
     code, err = _cli(capsys, "cosim", "--scenario", "roundabout", *_NO_SERVICE, "--out", str(tmp_path / "out"))
