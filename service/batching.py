@@ -29,7 +29,7 @@ import logging
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from service.registry import ServedModel
@@ -84,14 +84,14 @@ class _Job:
     sample_select: str | None
     mode: str
     future: asyncio.Future[SceneResults]
+    points: int = field(init=False)  # request_points, counted once: the batching window polls every 0.5 ms
+
+    def __post_init__(self) -> None:
+        self.points = request_points(self.scenes, self.num_samples, self.horizon_steps)
 
     @property
     def key(self) -> tuple[str, int, int, str | None, str]:
         return (self.model.name, self.num_samples, self.horizon_steps, self.sample_select, self.mode)
-
-    @property
-    def points(self) -> int:
-        return request_points(self.scenes, self.num_samples, self.horizon_steps)
 
 
 class DynamicBatcher:

@@ -140,6 +140,7 @@ def data_sumo(
     from sumo_scenarios.recorder import check_seed, check_xml, steps_per_frame
     from sumo_scenarios.scenarios import resolve_names
     from wagdat.data.splits import SplitSpec
+    from wagdat.io import writable_folder
 
     if net_file is not None or route_file is not None:
         if scenario is not None:
@@ -169,8 +170,7 @@ def data_sumo(
         raise UserError(
             f"--dt {dt:g} s: the vehicle dataset's windows are {spec.dt:g} s apart; record at --dt {spec.dt:g}"
         )
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out: {out} exists and is not a folder")
+    writable_folder(out, "--out")  # before simulating
     if route_file is not None:
         count, last = _departures(route_file)
         if count == 0:

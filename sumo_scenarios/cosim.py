@@ -41,7 +41,10 @@ import numpy as np
 from tqdm import tqdm
 
 from sumo_scenarios.convert import sumo_to_model
-from sumo_scenarios.recorder import _KIND_OF_VCLASS  # the recorder's vClass -> kind choice, shared on purpose
+from sumo_scenarios.recorder import (  # the recorder's vClass -> kind choice, shared on purpose; SUMO's seed range
+    _KIND_OF_VCLASS,
+    SUMO_MAX_SEED,
+)
 from wagdat.client import (
     CONTRACT_MAX_SAMPLES,
     CallTiming,
@@ -65,8 +68,7 @@ MIN_HISTORY_POINTS = 2
 # whatever its size (one group or ten), and one call per period took a fifth of the roundabout's wall time
 # (``benchmarks/cosim_speed.py``). The ring keeps that much more history, so the result is the same.
 SCORE_EVERY_S = 2.0
-# SUMO's --seed is a C int (a larger one fails its start: "While processing option 'seed'").
-MAX_SEED = 2**31 - 1
+MAX_SEED = SUMO_MAX_SEED  # SUMO's --seed is a C int (a larger one fails its start: "While processing option 'seed'")
 # The elements of a route file that depart vehicles (persons and containers are not predicted).
 _DEPARTING = frozenset({"vehicle", "trip", "flow"})
 

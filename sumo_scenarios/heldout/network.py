@@ -26,7 +26,7 @@ from sumo_scenarios.build import netconvert_bytes, strip_header
 from sumo_scenarios.demand import DemandSpec, Flow, route_file_text
 from sumo_scenarios.recorder import check_seed
 from wagdat.errors import UserError
-from wagdat.io import atomic_write_bytes
+from wagdat.io import atomic_write_bytes, writable_folder
 
 logger = logging.getLogger(__name__)
 
@@ -188,9 +188,7 @@ def write_heldout(
         raise UserError(f"--minutes must be in (0, {MAX_MINUTES:g}] (24 h of departures), got {minutes:g}")
     if not scale > 0:
         raise UserError(f"--scale must be > 0 (0 departs no vehicle), got {scale:g}")
-    out_dir = Path(out_dir)
-    if out_dir.exists() and not out_dir.is_dir():
-        raise UserError(f"--out: {out_dir} exists and is not a folder")
+    out_dir = writable_folder(out_dir, "--out")
     demand = dataclasses.replace(network.demand, scale=scale)
     duration_s = minutes * 60.0
     # every file's content first, so that a failure (a bad argument, no memory) leaves no partial network behind
