@@ -120,7 +120,9 @@ def data_sumo(
     route_file: Path | None = typer.Option(
         None, "--route-file", help="The routes of --net-file; departures must cover --warmup + --minutes."
     ),
-    minutes: float = typer.Option(10.0, "--minutes", help="Recorded simulated minutes per seed (after the warm-up)."),
+    minutes: float = typer.Option(
+        10.0, "--minutes", help="Recorded simulated minutes per seed (after the warm-up), at most 1440."
+    ),
     seed: int = typer.Option(1, "--seed", help="First seed."),
     seeds: int = typer.Option(1, "--seeds", help="Number of seeds: seed, seed+1, ..."),
     jobs: int = typer.Option(1, "--jobs", help="Parallel processes (libsumo runs one simulation per process)."),
@@ -137,7 +139,7 @@ def data_sumo(
     --route-file (only SUMO's seed changes: speed factors, driver imperfection); write one route file per seed and
     run once per seed for different departures.
     """
-    from sumo_scenarios.recorder import check_seed, check_xml, steps_per_frame
+    from sumo_scenarios.recorder import MAX_MINUTES, check_minutes, check_seed, check_xml, steps_per_frame
     from sumo_scenarios.scenarios import resolve_names
     from wagdat.data.splits import SplitSpec
     from wagdat.io import writable_folder
@@ -153,16 +155,15 @@ def data_sumo(
     else:
         names = resolve_names(scenario or "all")
         targets = {n: (n, None) for n in names}
-    if not minutes > 0:
-        raise UserError(f"--minutes must be positive, got {minutes:g}")
+    check_minutes(minutes)
     if seeds < 1 or seed < 0:
         raise UserError(f"--seed must be >= 0 and --seeds >= 1, got {seed} and {seeds}")
     check_seed(seed)
     check_seed(seed + seeds - 1, "--seed + --seeds - 1")  # the last seed run
     if jobs < 1:
         raise UserError(f"--jobs must be >= 1, got {jobs}")
-    if warmup < 0:
-        raise UserError(f"--warmup must be >= 0, got {warmup:g}")
+    if not 0 <= warmup <= MAX_MINUTES * 60.0:  # NaN is not
+        raise UserError(f"--warmup must be in [0, {MAX_MINUTES * 60.0:g}] s (a day), got {warmup:g}")
     steps_per_frame(dt, 0.1)
     split = SplitSpec()  # build_dataset's default, which the dataset below is cut with
     spec = window_spec("vehicles", history_steps, split)  # before simulating: a window must fit in a split block
@@ -233,7 +234,11 @@ def data_sumo(
 
 
 def data_plot(
-    dataset: Path = typer.Option(..., "--dataset", help="A folder written by `wagdat data sumo` (tracks/, maps/)."),
+    dataset: Path = typer.Option(
+        ...,
+        "--dataset",
+        help="A folder written by `wagdat data sumo`: tracks/, and maps/ when there (else the density of all tracks).",
+    ),
     out: Path = typer.Option(..., "--out", help="Folder for the PNGs (<network>.png)."),
     max_tracks: int = typer.Option(150, "--max-tracks", help="Trajectories drawn per network (a fixed sample)."),
 ) -> None:

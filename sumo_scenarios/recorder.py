@@ -54,6 +54,7 @@ _KIND_OF_VCLASS = {"bicycle": AgentKind.CYCLIST, "pedestrian": AgentKind.PEDESTR
 _ROOTS = {"net": ("net",), "route": ("routes",), "sumocfg": ("configuration", "sumoConfiguration")}
 
 SUMO_MAX_SEED = 2**31 - 1  # SUMO parses --seed as a C int
+MAX_MINUTES = 24 * 60.0  # recorded per seed: a day; more is a typo (1e9 minutes would run for ever)
 
 _active: SumoSimulation | None = None  # libsumo's one simulation in this process
 
@@ -63,6 +64,13 @@ def check_seed(seed: int, option: str = "--seed") -> int:
     if not 0 <= seed <= SUMO_MAX_SEED:
         raise UserError(f"{option} must be in [0, {SUMO_MAX_SEED}] (SUMO's seed is a 32-bit integer), got {seed}")
     return seed
+
+
+def check_minutes(minutes: float, option: str = "--minutes") -> float:
+    """``minutes`` if in (0, ``MAX_MINUTES``] (NaN is not); a ``UserError`` naming ``option`` otherwise."""
+    if not 0 < minutes <= MAX_MINUTES:
+        raise UserError(f"{option} must be in (0, {MAX_MINUTES:g}] (a day of traffic), got {minutes:g}")
+    return minutes
 
 
 def _libsumo():
@@ -543,10 +551,9 @@ def record(
     Raises:
         UserError: bad scenario, file, or arguments; SUMO failed.
     """
-    if not minutes > 0:
-        raise UserError(f"--minutes must be positive, got {minutes:g}")
-    if warmup_s < 0:
-        raise UserError(f"warmup_s must be >= 0, got {warmup_s:g}")
+    check_minutes(minutes)
+    if not 0 <= warmup_s <= MAX_MINUTES * 60.0:  # NaN is not
+        raise UserError(f"warmup_s must be in [0, {MAX_MINUTES * 60.0:g}] s (a day), got {warmup_s:g}")
     k = steps_per_frame(dt, step_length)
     n_frames = round(minutes * 60.0 / dt)
     warmup_steps = round(warmup_s / step_length)

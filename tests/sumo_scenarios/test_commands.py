@@ -97,6 +97,27 @@ def test_data_sumo_checks_seed_and_history_before_simulating(
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [
+        ("--minutes", "1e9", "--minutes must be in (0, 1440]"),
+        ("--minutes", "nan", "--minutes must be in (0, 1440]"),
+        ("--warmup", "1e12", "--warmup must be in [0, 86400] s"),
+        ("--warmup", "nan", "--warmup must be in [0, 86400] s"),
+    ],
+)
+def test_data_sumo_bounds_the_simulated_time(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], option: str, value: str, message: str
+) -> None:
+    # 1e9 minutes or a NaN warm-up would otherwise simulate for ever (or not at all) after the start-up
+    out = tmp_path / "ds"
+    argv = ["data", "sumo", "--scenario", "roundabout", "--minutes", "0.5", "--warmup", "5", "--out", str(out)]
+    argv[argv.index(option) + 1] = value
+    assert _run(argv) == 2
+    assert message in _one_error_line(capsys)
+    assert not out.exists()
+
+
 def test_data_sumo_refuses_a_route_file_without_vehicles_and_a_net_file_folder(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
