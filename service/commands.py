@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import logging
 import os
 import signal
@@ -67,9 +68,28 @@ def _settings(options: dict[str, object]) -> Settings:
         socket.getaddrinfo(settings.host, None)
     except (OSError, UnicodeError):  # socket.gaierror is an OSError; IDNA rejects some names (empty labels)
         raise UserError(f"{_source('host', options)} {settings.host}: not an address or a resolvable name") from None
+    _check_bindable(settings.host, settings.port, options)
     for name, value in options.items():
         os.environ[f"WAGDAT_{name.upper()}"] = str(value)
     return settings
+
+
+def _check_bindable(host: str, port: int, options: dict[str, object]) -> None:
+    """Bind ``host:port`` once and let it go, so that a port in use (or an address not of this machine) is one line
+    naming the option, not uvicorn's log and "the service did not start". A race with another process that takes
+    the port in between is still uvicorn's to report."""
+    family, kind, proto, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    with socket.socket(family, kind, proto) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn does: a socket in TIME_WAIT is free
+        try:
+            probe.bind(address)
+        except OSError as exc:
+            where = f"{_source('host', options)} {host} {_source('port', options)} {port}"
+            if exc.errno == errno.EADDRINUSE:
+                raise UserError(f"{where}: address already in use (another process listens there)") from None
+            if exc.errno == errno.EACCES:
+                raise UserError(f"{where}: permission denied (ports below 1024 need privileges)") from None
+            raise UserError(f"{where}: cannot listen there ({exc.strerror})") from None
 
 
 def serve(

@@ -4,6 +4,7 @@ from (or the ``WAGDAT_*`` variable); the real server runs in ``test_server.py``.
 from __future__ import annotations
 
 import os
+import socket
 
 import pytest
 
@@ -87,3 +88,20 @@ def test_good_options_reach_the_app_and_the_workers(
     # the worker processes read the same settings from the environment
     assert (os.environ["WAGDAT_PORT"], os.environ["WAGDAT_WORKERS"]) == ("0", "2")
     assert os.environ["WAGDAT_MODEL_DIR"] == str(tmp_path)
+
+
+def test_a_port_in_use_or_an_address_not_here_is_one_line(
+    built: list[Settings], capsys: pytest.CaptureFixture[str]
+) -> None:
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        code, err = _serve(capsys, "--host", "127.0.0.1", "--port", str(port))
+    assert code == 2 and not built
+    assert err.strip().splitlines() == [
+        f"error: --host 127.0.0.1 --port {port}: address already in use (another process listens there)"
+    ]
+    code, err = _serve(capsys, "--host", "192.0.2.1", "--port", "0")  # TEST-NET-1: no interface of this machine
+    assert code == 2 and not built
+    assert err.strip().splitlines()[-1].startswith("error: --host 192.0.2.1 --port 0: cannot listen there (")
