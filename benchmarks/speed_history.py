@@ -104,20 +104,29 @@ def network_row(fit: list[Tracks], test: list[Tracks], horizon_s: float) -> tupl
     return len(d_test), cells
 
 
+def recordings_by_network(tracks_dir: Path, test_seed: int) -> dict[str, dict[bool, list[Tracks]]] | None:
+    """The recordings ``NETWORK_seedS.npz`` of ``tracks_dir`` per network, split into those of ``test_seed`` (the
+    key ``True``) and the others; ``None`` (after an error line) when there are none."""
+    files = sorted(tracks_dir.glob("*_seed*.npz"))
+    if not files:
+        print(f"error: no recordings (*_seedN.npz) in {tracks_dir}", file=sys.stderr)
+        return None
+    by_network: dict[str, dict[bool, list[Tracks]]] = {}
+    for path in files:
+        network, _, seed = path.stem.rpartition("_seed")
+        by_network.setdefault(network, {True: [], False: []})[int(seed) == test_seed].append(load_tracks(path))
+    return by_network
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--tracks", type=Path, default=Path("data/sumo/tracks"), help="a dataset's tracks/ folder")
     p.add_argument("--test-seed", type=int, default=4, help="the recordings scored (the others are fitted)")
     p.add_argument("--horizon-s", type=float, default=5.0)
     args = p.parse_args(argv)
-    files = sorted(args.tracks.glob("*_seed*.npz"))
-    if not files:
-        print(f"error: no recordings (*_seedN.npz) in {args.tracks}", file=sys.stderr)
+    by_network = recordings_by_network(args.tracks, args.test_seed)
+    if by_network is None:
         return 2
-    by_network: dict[str, dict[bool, list[Tracks]]] = {}
-    for path in files:
-        network, _, seed = path.stem.rpartition("_seed")
-        by_network.setdefault(network, {True: [], False: []})[int(seed) == args.test_seed].append(load_tracks(path))
     print(f"distance driven over {args.horizon_s:g} s, MAE / RMSE in metres (fitted on the other seeds' recordings,")
     print(
         f"scored on seed {args.test_seed}'s); the fits read the speeds of the last 1.5 / 4 / 8 s, or 1.5 s and the size"

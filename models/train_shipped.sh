@@ -156,14 +156,20 @@ train vehicles_ft40_first3_point.toml "$RUNS/wagdat_ft40_first3_point" "$RUNS/wa
 # the model's single sample is the point phase's.
 decoder_round ft40_first3_round2_ra ft40_first3_round2_hr "$RUNS/wagdat_ft40_first3_point/best.pt" \
   "$RUNS/wagdat_round10.pt"
-# An eleventh (session 41), the same two runs with new seeds from the tenth's mean.
+# An eleventh (session 41) and a twelfth (session 45), the same two runs with new seeds from the round before's mean.
 decoder_round ft41_round11_ra ft41_round11_hr "$RUNS/wagdat_round10.pt" "$RUNS/wagdat_round11.pt"
+decoder_round ft45_round12_ra ft45_round12_hr "$RUNS/wagdat_round11.pt" "$RUNS/wagdat_round12.pt"
+# A thirteenth (session 45) with the graph's edges out to 45 m (graph.edge_threshold_m, 30 m until then; every config
+# from here on), then the single sample's decoder adapted to them alone for three epochs, as in session 40.
+decoder_round ft45_edges45_ra ft45_edges45_hr "$RUNS/wagdat_round12.pt" "$RUNS/wagdat_edges45.pt"
+train vehicles_ft45_edges45_point.toml "$RUNS/wagdat_ft45_edges45_point" "$RUNS/wagdat_edges45.pt" --epochs 3
 # A decoder of their own for the scenes without a context map (session 36; from the last round, since session 40
-# with the faster first correction, since session 41 as vehicles_ft41_round11_nomap.toml), a copy of the samples'
+# with the faster first correction, since session 45 as vehicles_ft45_edges45_nomap.toml), a copy of the samples'
 # decoder trained alone for one epoch on the scenes context dropout hides (0.99 of them); the scenes with a map decode
-# as before. Sessions 36-41 ran it with --threads 2 (7-9 minutes); the config's one thread takes about twice as long.
-train vehicles_ft41_round11_nomap.toml "$RUNS/wagdat_ft41_round11_nomap" "$RUNS/wagdat_round11.pt" --epochs 1
-once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft41_round11_nomap/best.pt" "$RUNS/wagdat_shipped.pt"
+# as before. Sessions 36-45 ran it with --threads 2 (7-9 minutes); the config's one thread takes about twice as long.
+train vehicles_ft45_edges45_nomap.toml "$RUNS/wagdat_ft45_edges45_nomap" "$RUNS/wagdat_ft45_edges45_point/best.pt" \
+  --epochs 1
+once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft45_edges45_nomap/best.pt" "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
 
