@@ -46,8 +46,8 @@ def _settings(options: dict[str, object]) -> Settings:
     reads the same settings.
 
     Raises:
-        UserError: naming the option, or the variable, of each setting that is wrong (and a host that does not
-            resolve, which uvicorn would only report as "[Errno -2] Name or service not known").
+        UserError: naming the option, or the variable, of each setting that is wrong, or of the host and port
+            when they cannot be listened on (``_check_bindable``).
     """
     from pydantic import ValidationError
 
@@ -64,10 +64,6 @@ def _settings(options: dict[str, object]) -> Settings:
         raise UserError("; ".join(problems)) from None
     if settings.model_dir is not None and not settings.model_dir.is_dir():
         raise UserError(f"{_source('model_dir', options)} {settings.model_dir}: not a directory")
-    try:
-        socket.getaddrinfo(settings.host, None)
-    except (OSError, UnicodeError):  # socket.gaierror is an OSError; IDNA rejects some names (empty labels)
-        raise UserError(f"{_source('host', options)} {settings.host}: not an address or a resolvable name") from None
     _check_bindable(settings.host, settings.port, options)
     for name, value in options.items():
         os.environ[f"WAGDAT_{name.upper()}"] = str(value)
@@ -75,10 +71,14 @@ def _settings(options: dict[str, object]) -> Settings:
 
 
 def _check_bindable(host: str, port: int, options: dict[str, object]) -> None:
-    """Bind ``host:port`` once and let it go, so that a port in use (or an address not of this machine) is one line
-    naming the option, not uvicorn's log and "the service did not start". A race with another process that takes
-    the port in between is still uvicorn's to report."""
-    family, kind, proto, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    """Resolve ``host`` and bind ``host:port`` once, then let it go, so that a name that does not resolve (which
+    uvicorn would only report as "[Errno -2] Name or service not known"), a port in use or an address not of this
+    machine is one line naming the option, not uvicorn's log and "the service did not start". A race with another
+    process that takes the port in between is still uvicorn's to report."""
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0]
+    except (OSError, UnicodeError):  # socket.gaierror is an OSError; IDNA rejects some names (empty labels)
+        raise UserError(f"{_source('host', options)} {host}: not an address or a resolvable name") from None
     with socket.socket(family, kind, proto) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as uvicorn does: a socket in TIME_WAIT is free
         try:

@@ -139,7 +139,7 @@ def data_sumo(
     --route-file (only SUMO's seed changes: speed factors, driver imperfection); write one route file per seed and
     run once per seed for different departures.
     """
-    from sumo_scenarios.recorder import MAX_MINUTES, check_minutes, check_seed, check_xml, steps_per_frame
+    from sumo_scenarios.recorder import check_minutes, check_seed, check_warmup, check_xml, steps_per_frame
     from sumo_scenarios.scenarios import resolve_names
     from wagdat.data.splits import SplitSpec
     from wagdat.io import writable_folder
@@ -162,8 +162,7 @@ def data_sumo(
     check_seed(seed + seeds - 1, "--seed + --seeds - 1")  # the last seed run
     if jobs < 1:
         raise UserError(f"--jobs must be >= 1, got {jobs}")
-    if not 0 <= warmup <= MAX_MINUTES * 60.0:  # NaN is not
-        raise UserError(f"--warmup must be in [0, {MAX_MINUTES * 60.0:g}] s (a day), got {warmup:g}")
+    check_warmup(warmup)
     steps_per_frame(dt, 0.1)
     split = SplitSpec()  # build_dataset's default, which the dataset below is cut with
     spec = window_spec("vehicles", history_steps, split)  # before simulating: a window must fit in a split block

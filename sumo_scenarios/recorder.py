@@ -54,7 +54,7 @@ _KIND_OF_VCLASS = {"bicycle": AgentKind.CYCLIST, "pedestrian": AgentKind.PEDESTR
 _ROOTS = {"net": ("net",), "route": ("routes",), "sumocfg": ("configuration", "sumoConfiguration")}
 
 SUMO_MAX_SEED = 2**31 - 1  # SUMO parses --seed as a C int
-MAX_MINUTES = 24 * 60.0  # recorded per seed: a day; more is a typo (1e9 minutes would run for ever)
+MAX_MINUTES = 24 * 60.0  # of traffic (recorded, or departed on a held-out network): a day; 1e9 is a typo, not a plan
 
 _active: SumoSimulation | None = None  # libsumo's one simulation in this process
 
@@ -71,6 +71,13 @@ def check_minutes(minutes: float, option: str = "--minutes") -> float:
     if not 0 < minutes <= MAX_MINUTES:
         raise UserError(f"{option} must be in (0, {MAX_MINUTES:g}] (a day of traffic), got {minutes:g}")
     return minutes
+
+
+def check_warmup(seconds: float, option: str = "--warmup") -> float:
+    """``seconds`` if in [0, ``MAX_MINUTES`` * 60] (NaN is not); a ``UserError`` naming ``option`` otherwise."""
+    if not 0 <= seconds <= MAX_MINUTES * 60.0:
+        raise UserError(f"{option} must be in [0, {MAX_MINUTES * 60.0:g}] s (a day), got {seconds:g}")
+    return seconds
 
 
 def _libsumo():
@@ -552,8 +559,7 @@ def record(
         UserError: bad scenario, file, or arguments; SUMO failed.
     """
     check_minutes(minutes)
-    if not 0 <= warmup_s <= MAX_MINUTES * 60.0:  # NaN is not
-        raise UserError(f"warmup_s must be in [0, {MAX_MINUTES * 60.0:g}] s (a day), got {warmup_s:g}")
+    check_warmup(warmup_s, "warmup_s")
     k = steps_per_frame(dt, step_length)
     n_frames = round(minutes * 60.0 / dt)
     warmup_steps = round(warmup_s / step_length)

@@ -24,14 +24,13 @@ from pathlib import Path
 
 from sumo_scenarios.build import netconvert_bytes, strip_header
 from sumo_scenarios.demand import DemandSpec, Flow, route_file_text
-from sumo_scenarios.recorder import check_seed
+from sumo_scenarios.recorder import check_minutes, check_seed
 from wagdat.errors import UserError
 from wagdat.io import atomic_write_bytes, writable_folder
 
 logger = logging.getLogger(__name__)
 
 HELDOUT_DIR = Path(__file__).resolve().parent
-MAX_MINUTES = 24 * 60.0  # of departures: a day; more is a typo (1e9 minutes would take hours and all the memory)
 
 # SUMO's step and continuous lane changes, as the recorder runs them (sumo_scenarios.recorder defaults)
 _SUMOCFG_STEP_LENGTH = 0.1  # s
@@ -179,13 +178,12 @@ def write_heldout(
         ``{"net": ..., "route": ..., "sumocfg": ...}`` paths.
 
     Raises:
-        UserError: unknown name, a seed SUMO does not take, minutes not in (0, ``MAX_MINUTES``], a scale not
-            positive, or an output that cannot be written (then nothing of it is left in ``out_dir``).
+        UserError: unknown name, a seed SUMO does not take, minutes not in (0, 1440] (``recorder.MAX_MINUTES``),
+            a scale not positive, or an output that cannot be written (then nothing of it is left in ``out_dir``).
     """
     network = get_heldout(name)
     check_seed(seed)
-    if not 0 < minutes <= MAX_MINUTES:
-        raise UserError(f"--minutes must be in (0, {MAX_MINUTES:g}] (24 h of departures), got {minutes:g}")
+    check_minutes(minutes)
     if not scale > 0:
         raise UserError(f"--scale must be > 0 (0 departs no vehicle), got {scale:g}")
     out_dir = writable_folder(out_dir, "--out")
