@@ -6,6 +6,7 @@ Usage::
     python benchmarks/inference_speed.py --reference gru
     python benchmarks/inference_speed.py --against-iid
     python benchmarks/inference_speed.py --checkpoint OTHER.pt --against kmeans:1.6
+    python benchmarks/inference_speed.py --against-edges 45
 
 For each of ``--scenes`` test scenes (one scene per forward pass, K = 20, as the co-simulation sends them), times
 ``predict`` as shipped (under inference on the CPU: the GRU's no-grad path, ``_GRUCore.fast_inference``, and the
@@ -17,7 +18,9 @@ of each, their ratio and the largest position difference between the two. The re
 or K-medoids selection from more candidates) against plain i.i.d. draws, both on the numpy rollout; ``--against
 SELECT:FACTOR`` against that selection and candidate factor instead (``kmeans:1.6``: the sampling shipped in
 sessions 12-19; the shipped model's own is i.i.d. draws with quantile noise, so ``--against kmedoids:1.6`` times
-it against selection from 1.6 K draws of the same noise).
+it against selection from 1.6 K draws of the same noise). ``--against-edges M`` times the checkpoint's graph reach
+(``graph.edge_threshold_m``) against M metres, the same weights: what a longer reach costs in extra pairs for the
+Relation MLP (its samples differ, so no position difference is printed).
 """
 
 from __future__ import annotations
@@ -48,7 +51,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--reference", choices=("training", "gru"), default="training", help="what is turned off")
     p.add_argument("--against-iid", action="store_true", help="the checkpoint's sample selection against i.i.d.")
     p.add_argument("--against", help="the checkpoint's sample selection against SELECT:FACTOR (e.g. kmeans:1.6)")
+    p.add_argument("--against-edges", type=float, metavar="M", help="the checkpoint's graph reach against M metres")
     args = p.parse_args(argv)
+    if args.against_edges is not None and not args.against_edges > 0:
+        raise SystemExit(f"--against-edges: a reach in metres above 0, got {args.against_edges}")
+    if args.against_edges is not None and (args.against_iid or args.against is not None):
+        raise SystemExit("--against-edges: one comparison at a time (not with --against or --against-iid)")
     if args.against_iid:
         args.against = "iid:1"
     if args.against is not None:
@@ -77,11 +85,16 @@ def main(argv: list[str] | None = None) -> int:
             raise SystemExit(f"--against {args.against}: {exc}") from None
         other = dataclasses.replace(own, latent=latent)
 
+    own_reach = model.features.edge_threshold_m
+
     def run(batch, default: bool) -> tuple[torch.Tensor, float]:
         """Time ``predict``; ``default`` is the path as shipped (the inference paths; with --against, the
-        checkpoint's own selection), ``False`` the reference (the training path's GRU and rollout; with --against,
-        its selection on the inference paths)."""
-        if args.against is not None:
+        checkpoint's own selection; with --against-edges, its own reach), ``False`` the reference (the training
+        path's GRU and rollout; with --against, its selection on the inference paths; with --against-edges, that
+        reach)."""
+        if args.against_edges is not None:
+            model.features.edge_threshold_m = own_reach if default else args.against_edges
+        elif args.against is not None:
             model.config = own if default else other
         else:
             model.decoder.numpy_inference = default or args.reference == "gru"
@@ -107,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         agents += int(mask.sum())
         worst = max(worst, float((got[True][mask][..., :2] - got[False][mask][..., :2]).abs().max()))
     model.config = own
+    model.features.edge_threshold_m = own_reach
     n = len(batches)
     reference_ms, default_ms = totals[False] / n * 1e3, totals[True] / n * 1e3
     setting = f"K = {args.num_samples}, {args.threads} thread(s)"
@@ -123,6 +137,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  forward pass, {label + ':':<25}{ms:6.1f} ms per scene (best of {args.repeats})")
         print(f"  prior noise of both: {own.latent.sample_noise} (latent.sample_noise)")
         print(f"  ratio {default_ms / reference_ms:.2f}x")
+        return 0
+    if args.against_edges is not None:
+        rows = ((f"edges to {args.against_edges:g} m", reference_ms), (f"edges to {own_reach:g} m", default_ms))
+        for label, ms in rows:
+            print(f"  forward pass, {label + ':':<25}{ms:6.1f} ms per scene (best of {args.repeats})")
+        print(f"  ratio {default_ms / reference_ms:.3f}x (the checkpoint's reach over the other)")
         return 0
     reference = "the training path's GRU" + (" and rollout" if args.reference == "training" else "")
     print(f"  forward pass, {reference}: {reference_ms:6.1f} ms per scene (best of {args.repeats})")

@@ -163,12 +163,15 @@ decoder_round ft45_round12_ra ft45_round12_hr "$RUNS/wagdat_round11.pt" "$RUNS/w
 # from here on), then the single sample's decoder adapted to them alone for three epochs, as in session 40.
 decoder_round ft45_edges45_ra ft45_edges45_hr "$RUNS/wagdat_round12.pt" "$RUNS/wagdat_edges45.pt"
 train vehicles_ft45_edges45_point.toml "$RUNS/wagdat_ft45_edges45_point" "$RUNS/wagdat_edges45.pt" --epochs 3
+# A fourteenth (session 46; run in session 45), the thirteenth's two runs again with new seeds from the point phase's
+# best.pt, as the tenth round was run from the ninth's.
+decoder_round ft45_edges45_round2_ra ft45_edges45_round2_hr "$RUNS/wagdat_ft45_edges45_point/best.pt" \
+  "$RUNS/wagdat_round14.pt"
 # A decoder of their own for the scenes without a context map (session 36; from the last round, since session 40
 # with the faster first correction, since session 45 as vehicles_ft45_edges45_nomap.toml), a copy of the samples'
 # decoder trained alone for one epoch on the scenes context dropout hides (0.99 of them); the scenes with a map decode
-# as before. Sessions 36-45 ran it with --threads 2 (7-9 minutes); the config's one thread takes about twice as long.
-train vehicles_ft45_edges45_nomap.toml "$RUNS/wagdat_ft45_edges45_nomap" "$RUNS/wagdat_ft45_edges45_point/best.pt" \
-  --epochs 1
+# as before. Sessions 36-46 ran it with --threads 2 (7-9 minutes); the config's one thread takes about twice as long.
+train vehicles_ft45_edges45_nomap.toml "$RUNS/wagdat_ft45_edges45_nomap" "$RUNS/wagdat_round14.pt" --epochs 1
 once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft45_edges45_nomap/best.pt" "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline
