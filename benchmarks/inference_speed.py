@@ -6,7 +6,7 @@ Usage::
     python benchmarks/inference_speed.py --reference gru
     python benchmarks/inference_speed.py --against-iid
     python benchmarks/inference_speed.py --checkpoint OTHER.pt --against kmeans:1.6
-    python benchmarks/inference_speed.py --against-edges 45
+    python benchmarks/inference_speed.py --against-edges 30
 
 For each of ``--scenes`` test scenes (one scene per forward pass, K = 20, as the co-simulation sends them), times
 ``predict`` as shipped (under inference on the CPU: the GRU's no-grad path, ``_GRUCore.fast_inference``, and the
