@@ -6,8 +6,9 @@ Usage::
 
 The single sample's error is along the lane (RESULTS.md, "Single sample, trained longer"), and session 26's probe
 (``speed_history.py``) found that neither a longer speed history nor the vehicle's size tells how far a vehicle
-will go. The traffic ahead might: the model's graph has edges only within ``graph.edge_threshold_m`` (30 m), and a
-vehicle at 25 m/s closes that in just over a second. For every recorded vehicle and every second step with 1.5 s of
+will go. The traffic ahead might: the model's graph has edges only within ``graph.edge_threshold_m`` (30 m, the
+default, and the shipped model's until session 45, which this probe moved to 45 m), and a vehicle at 25 m/s closes
+that in just over a second. For every recorded vehicle and every second step with 1.5 s of
 history (the datasets' 4 points) and the full horizon recorded, this finds its leader at t0: the nearest vehicle
 ahead along its heading (up to 150 m), within 2 m across it and 0.6 rad of its heading, and fits the distance
 driven over the horizon on the vehicle's own speeds alone or with the leader's bumper-to-bumper gap and speed.
@@ -32,7 +33,7 @@ from wagdat.data.tracks import Tracks
 HISTORY = 3  # steps before t0: the datasets' 4 points at 0.5 s
 STRIDE = 2
 MAX_GAP_M = 150.0
-NEAR_M = 30.0  # the shipped model's graph.edge_threshold_m
+NEAR_M = 30.0  # graph.edge_threshold_m's default (the shipped model's 45 m since session 45)
 MAX_LATERAL_M = 2.0
 MAX_HEADING_RAD = 0.6
 
@@ -126,11 +127,11 @@ def network_rows(fit: dict[str, np.ndarray], test: dict[str, np.ndarray], horizo
         "no leader": test["has_leader"] == 0,
     }
     errors = {"constant velocity": test["speeds"][:, -1] * horizon * dt - test["driven"]}
-    for leader in (False, True):
-        w, *_ = np.linalg.lstsq(features(fit, leader), fit["driven"], rcond=None)
-        errors[f"linear, {'own + leader' if leader else 'own'}"] = features(test, leader) @ w - test["driven"]
-    for leader in (False, True):
-        fx, tx = features(fit, leader), features(test, leader)
+    columns = {leader: (features(fit, leader), features(test, leader)) for leader in (False, True)}
+    for leader, (fx, tx) in columns.items():
+        w, *_ = np.linalg.lstsq(fx, fit["driven"], rcond=None)
+        errors[f"linear, {'own + leader' if leader else 'own'}"] = tx @ w - test["driven"]
+    for leader, (fx, tx) in columns.items():
         errors[f"MLP, {'own + leader' if leader else 'own'}"] = mlp_errors(
             fx, fit["driven"], tx, test["driven"], epochs
         )
