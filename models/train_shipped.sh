@@ -167,13 +167,15 @@ train vehicles_ft45_edges45_point.toml "$RUNS/wagdat_ft45_edges45_point" "$RUNS/
 # best.pt, as the tenth round was run from the ninth's.
 decoder_round ft45_edges45_round2_ra ft45_edges45_round2_hr "$RUNS/wagdat_ft45_edges45_point/best.pt" \
   "$RUNS/wagdat_round14.pt"
-# A fifteenth (session 47; run in session 46), the same two runs with new seeds from the fourteenth's mean.
+# A fifteenth (session 47; run in session 46) and a sixteenth (session 47), the same two runs with new seeds from the
+# round before's mean.
 decoder_round ft46_edges45_round3_ra ft46_edges45_round3_hr "$RUNS/wagdat_round14.pt" "$RUNS/wagdat_round15.pt"
+decoder_round ft47_edges45_round4_ra ft47_edges45_round4_hr "$RUNS/wagdat_round15.pt" "$RUNS/wagdat_round16.pt"
 # A decoder of their own for the scenes without a context map (session 36; from the last round, since session 40
 # with the faster first correction, since session 45 as vehicles_ft45_edges45_nomap.toml), a copy of the samples'
 # decoder trained alone for one epoch on the scenes context dropout hides (0.99 of them); the scenes with a map decode
 # as before. Sessions 36-47 ran it with --threads 2 (7-9 minutes); the config's one thread takes about twice as long.
-train vehicles_ft45_edges45_nomap.toml "$RUNS/wagdat_ft45_edges45_nomap" "$RUNS/wagdat_round15.pt" --epochs 1
+train vehicles_ft45_edges45_nomap.toml "$RUNS/wagdat_ft45_edges45_nomap" "$RUNS/wagdat_round16.pt" --epochs 1
 once "$RUNS/wagdat_shipped.pt" cp "$RUNS/wagdat_ft45_edges45_nomap/best.pt" "$RUNS/wagdat_shipped.pt"
 
 train mm_mlp.toml "$RUNS/mm_mlp" -   # the MM-MLP baseline

@@ -67,7 +67,7 @@ def test_every_step_reads_what_an_earlier_step_wrote(commands: list[list[str]]) 
             written.add(argv[2])
         else:
             raise AssertionError(f"a step the recipe does not know: {argv}")
-    assert trained == 62
+    assert trained == 64
     assert {"out/wagdat_shipped.pt", "out/mm_mlp/best.pt"} <= written
 
 
